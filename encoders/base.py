@@ -1,0 +1,147 @@
+"""The :class:`Encoder` interface every frozen visual encoder implements (DESIGN.md section 4)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from abc import ABC, abstractmethod
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+IMAGENET_MEAN = (0.485, 0.456, 0.406)
+IMAGENET_STD = (0.229, 0.224, 0.225)
+
+
+def state_dict_sha256(module: torch.nn.Module) -> str:
+    """sha256 over parameter names, shapes and bytes, in state-dict order."""
+    h = hashlib.sha256()
+    for name, tensor in module.state_dict().items():
+        t = tensor.detach().cpu().contiguous()
+        h.update(name.encode())
+        h.update(str(tuple(t.shape)).encode())
+        h.update(t.numpy().tobytes() if t.dtype != torch.bfloat16 else t.float().numpy().tobytes())
+    return h.hexdigest()
+
+
+class Encoder(ABC):
+    """A frozen visual encoder.
+
+    Attributes:
+        name: Registry name (``random-vit-tiny``).
+        dim: Size ``D`` of one pooled feature vector.
+        input_size: Side of the square image the network sees after preprocessing.
+        fingerprint: sha256 of the weights and the preprocessing; part of every feature-cache key.
+        needs_pixels: ``False`` for pseudo-encoders that read only the simulator state.
+    """
+
+    name: str
+    dim: int
+    input_size: int
+    fingerprint: str
+    needs_pixels: bool = True
+
+    @abstractmethod
+    def encode(self, images: np.ndarray | torch.Tensor, *, state: np.ndarray | None = None) -> torch.Tensor:
+        """Pooled features.
+
+        Args:
+            images: uint8 ``(B, H, W, 3)``.
+            state: Privileged state ``(B, d)``; only pseudo-encoders read it.
+
+        Returns:
+            float32 ``(B, D)`` on the CPU.
+        """
+
+    def tokens(self, images: np.ndarray | torch.Tensor) -> torch.Tensor:
+        """Spatial tokens, float32 ``(B, N, D)``; encoders without them raise ``NotImplementedError``."""
+        raise NotImplementedError(f"{self.name} has no spatial tokens")
+
+    def describe(self) -> dict[str, Any]:
+        """A JSON-able summary recorded in every result file."""
+        return {"name": self.name, "dim": self.dim, "input_size": self.input_size, "fingerprint": self.fingerprint}
+
+
+class TorchImageEncoder(Encoder):
+    """An encoder around a torch module: resize + normalise, then the module, under inference mode.
+
+    Subclasses implement :meth:`_features` (pooled) and optionally :meth:`_tokens` on preprocessed
+    float input ``(B, 3, S, S)``.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        model: torch.nn.Module,
+        *,
+        input_size: int,
+        dim: int,
+        mean: tuple[float, float, float] = IMAGENET_MEAN,
+        std: tuple[float, float, float] = IMAGENET_STD,
+        pooling: str = "cls",
+        device: str | torch.device | None = None,
+        weights_sha256: str | None = None,
+    ):
+        self.name = name
+        self.device = torch.device(device or "cpu")
+        self.model = model.eval().requires_grad_(False).to(self.device)
+        self.input_size = int(input_size)
+        self.dim = int(dim)
+        self.pooling = pooling
+        self._mean = torch.tensor(mean, device=self.device).view(1, 3, 1, 1)
+        self._std = torch.tensor(std, device=self.device).view(1, 3, 1, 1)
+        preprocessing = {"input_size": self.input_size, "mean": list(mean), "std": list(std), "pooling": pooling}
+        weights = weights_sha256 or state_dict_sha256(self.model)
+        self.fingerprint = hashlib.sha256(
+            json.dumps({"weights": weights, "preprocessing": preprocessing}, sort_keys=True).encode()
+        ).hexdigest()
+
+    def preprocess(self, images: np.ndarray | torch.Tensor) -> torch.Tensor:
+        """uint8 ``(B, H, W, 3)`` -> normalised float ``(B, 3, S, S)`` on the encoder's device."""
+        x = torch.as_tensor(np.asarray(images) if not isinstance(images, torch.Tensor) else images)
+        if x.dtype != torch.uint8 or x.ndim != 4 or x.shape[-1] != 3:
+            raise ValueError(f"images must be uint8 (B, H, W, 3), got {x.dtype} {tuple(x.shape)}")
+        x = x.to(self.device).permute(0, 3, 1, 2).float().div_(255.0)
+        if x.shape[-2:] != (self.input_size, self.input_size):
+            x = F.interpolate(x, size=(self.input_size, self.input_size), mode="bilinear", antialias=True, align_corners=False)
+        return (x - self._mean) / self._std
+
+    def encode(self, images, *, state=None) -> torch.Tensor:
+        with torch.inference_mode():
+            return self._features(self.preprocess(images)).float().cpu()
+
+    def tokens(self, images) -> torch.Tensor:
+        with torch.inference_mode():
+            return self._tokens(self.preprocess(images)).float().cpu()
+
+    @abstractmethod
+    def _features(self, x: torch.Tensor) -> torch.Tensor: ...
+
+    def _tokens(self, x: torch.Tensor) -> torch.Tensor:
+        raise NotImplementedError(f"{self.name} has no spatial tokens")
+
+
+class TimmViTEncoder(TorchImageEncoder):
+    """A timm VisionTransformer: ``cls`` (final-norm CLS token), ``mean`` (mean of patch tokens)."""
+
+    def _features(self, x):
+        tokens = self.model.forward_features(x)
+        if self.pooling == "mean":
+            return tokens[:, self.model.num_prefix_tokens :].mean(dim=1)
+        return tokens[:, 0]
+
+    def _tokens(self, x):
+        return self.model.forward_features(x)[:, self.model.num_prefix_tokens :]
+
+
+class TimmConvEncoder(TorchImageEncoder):
+    """A timm CNN (ResNet): global average pool of the last feature map; tokens are its cells."""
+
+    def _features(self, x):
+        return self.model.forward_features(x).mean(dim=(2, 3))
+
+    def _tokens(self, x):
+        fmap = self.model.forward_features(x)
+        return fmap.flatten(2).transpose(1, 2)

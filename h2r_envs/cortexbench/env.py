@@ -1,0 +1,158 @@
+"""CortexBench's three MetaWorld tasks behind the h2r contract.
+
+``h2r/CortexBench-Assembly-v0`` (``assembly-v3``), ``-ButtonPress-v0`` (``button-press-topdown-v3``)
+and ``-Hammer-v0`` (``hammer-v3``): a Sawyer arm with a mocap end effector, 4-D actions (xyz delta
+and gripper effort, as MetaWorld), 500-step episodes.
+
+Observation: ``pixels[<camera>]`` upright uint8 frames (the four ``corner*`` cameras and ``topview``
+come out rotated by 180 degrees from MetaWorld and are turned here) and ``agent_pos`` -- hand xyz and
+gripper opening, the 4-D proprioception CortexBench feeds its BC policy. ``obs_mode="state"`` gives
+MetaWorld's 39-D state with the goal visible.
+
+Differences from ``gym.make("Meta-World/MT1", ...)``: the goal is observable and the observation
+space bounds it by the task's goal space (MT1 bounds the goal dims to ``[0, 0]`` while filling them,
+so ``check_env`` fails); object placement is drawn from ``self.np_random`` so ``reset(seed=s)`` alone
+fixes the episode; observations are float32.
+
+``info`` scalars beside the contract keys: ``near_object``, ``grasp_reward``, ``in_place_reward``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from h2r_envs.core import H2REnv, MujocoCameras, SceneLighting
+from h2r_envs.specs import SPECS
+
+_FLIPPED = ("corner", "corner2", "corner3", "corner4", "topview")
+
+# Per task: which MetaWorld info entries become the boolean subgoals of the rubric.
+_SUBGOALS = {
+    "assembly-v3": {"reached": ("near_object", 0.99), "grasped": ("grasp_success", 0.5)},
+    "button-press-topdown-v3": {"reached": ("near_object", 0.5), "gripper_closed": ("grasp_success", 0.5)},
+    "hammer-v3": {"reached": ("near_object", 0.99), "grasped": ("grasp_success", 0.5)},
+}
+
+
+def _spec_for(metaworld_name: str):
+    for spec in SPECS:
+        if spec.kwargs.get("metaworld_name") == metaworld_name:
+            return spec
+    raise KeyError(metaworld_name)
+
+
+class CortexBenchEnv(H2REnv):
+    """One CortexBench MetaWorld task; see the module docstring for the contract details.
+
+    Args:
+        metaworld_name: MetaWorld v3 env name, fixed by the registered id.
+        cameras, image_size, lighting, obs_mode, render_mode: see :class:`h2r_envs.core.H2REnv`.
+    """
+
+    def __init__(
+        self,
+        metaworld_name: str,
+        *,
+        cameras=None,
+        image_size: int = 224,
+        lighting: str = "default",
+        obs_mode: str = "pixels",
+        render_mode: str | None = None,
+    ):
+        spec = _spec_for(metaworld_name)
+        self.available_cameras = spec.cameras
+        self.default_cameras = spec.default_cameras
+        self.instruction = spec.instruction
+        super().__init__(
+            cameras=cameras, image_size=image_size, lighting=lighting, obs_mode=obs_mode, render_mode=render_mode
+        )
+        from metaworld.env_dict import ALL_V3_ENVIRONMENTS
+
+        self.metaworld_name = metaworld_name
+        mw = ALL_V3_ENVIRONMENTS[metaworld_name](width=self.image_size, height=self.image_size)
+        # What MT1's task objects would set, minus the frozen random vector: placements are drawn
+        # from np_random at every reset, and the goal is part of the observation.
+        mw._set_task_called = True
+        mw._freeze_rand_vec = False
+        mw.seeded_rand_vec = True
+        mw._partially_observable = False
+        mw.__dict__.pop("sawyer_observation_space", None)
+        self._mw = mw
+        self._subgoal_keys = _SUBGOALS[metaworld_name]
+
+        mw_space = mw.sawyer_observation_space
+        low, high = mw_space.low.astype(np.float32), mw_space.high.astype(np.float32)
+        self._state_low, self._state_high = low, high
+        state_space = spaces.Box(low, high, dtype=np.float32)
+        agent_pos_space = spaces.Box(low[:4], high[:4], dtype=np.float32)
+        self._build_spaces(4, agent_pos_space, state_space)
+
+        self._scene_lighting = SceneLighting(mw.model)
+        self._cameras = MujocoCameras(mw.model, self.image_size, flip=_FLIPPED) if obs_mode == "pixels" or render_mode else None
+        self._state = np.zeros(low.shape, np.float32)
+        self._warnings_at_reset = 0
+
+    # --- hooks --------------------------------------------------------------------------------
+    def _sim_reset(self) -> None:
+        self._mw.np_random = self.np_random
+        mw = self._mw
+        mw.reset()
+        # MetaWorld's reset returns positions from before the objects were placed (no mj_forward
+        # after reset_model); recompute so the first observation and frame show the real scene.
+        mujoco.mj_forward(mw.model, mw.data)
+        current = mw._get_curr_obs_combined_no_goal()
+        mw._prev_obs = current
+        obs = np.hstack((current, current, mw._get_pos_goal()))
+        self._state = np.clip(obs.astype(np.float32), self._state_low, self._state_high)
+        self._warnings_at_reset = int(self._mw.data.warning.number.sum())
+        self._last_info = None
+
+    def _sim_step(self, action: np.ndarray):
+        obs, reward, _, truncated, info = self._mw.step(action)
+        self._state = obs.astype(np.float32)
+        self._last_info = info
+        success, subgoals, extras = self._evaluate_info(info)
+        return float(reward), bool(truncated), success, subgoals, extras
+
+    def _evaluate_info(self, info: dict[str, Any]):
+        subgoals = {name: bool(info[key] >= thr) for name, (key, thr) in self._subgoal_keys.items()}
+        extras = {
+            "near_object": float(info["near_object"]),
+            "grasp_reward": float(info["grasp_reward"]),
+            "in_place_reward": float(info["in_place_reward"]),
+        }
+        return bool(info["success"]), subgoals, extras
+
+    def _sim_evaluate(self):
+        _, info = self._mw.evaluate_state(self._state.astype(np.float64), np.zeros(4, np.float32))
+        return self._evaluate_info(info)
+
+    def _render_camera(self, camera: str) -> np.ndarray:
+        if self._cameras is None:
+            self._cameras = MujocoCameras(self._mw.model, self.image_size, flip=_FLIPPED)
+        return self._cameras.render(self._mw.data, camera)
+
+    def _agent_pos(self) -> np.ndarray:
+        return self._state[:4].copy()
+
+    def _physics_warnings(self) -> int:
+        count = int(self._mw.data.warning.number.sum()) - self._warnings_at_reset
+        return count + int(self._mw._did_see_sim_exception)
+
+    def privileged_state(self) -> np.ndarray:
+        return self._state.copy()
+
+    @property
+    def metaworld_env(self):
+        """The underlying MetaWorld env (read-only use: experts read its state)."""
+        return self._mw
+
+    def close(self) -> None:
+        if self._cameras is not None:
+            self._cameras.close()
+            self._cameras = None
+        self._mw.close()

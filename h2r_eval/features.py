@@ -1,0 +1,76 @@
+"""The feature cache: frozen-encoder outputs for every demo frame, computed once.
+
+A cache entry is keyed as DESIGN.md section 4 says: encoder fingerprint, dataset (the episode file's
+sha256), camera, image size, output (``pooled`` or ``tokens``) and augmentation (``none``). Files live
+at ``$H2R_HOME/features/<encoder>/<camera>-<size>-<output>-<augmentation>/<episode>.npy``; a second
+run with the same inputs loads them and encodes nothing.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from encoders.base import Encoder
+from h2r_eval.data import DemoSet, Episode
+from h2r_eval.storage import atomic_save_npy, h2r_home
+
+ENCODE_BATCH = 64
+
+
+class FeatureCache:
+    """Encoded demo frames on disk under ``root`` (default ``$H2R_HOME/features``).
+
+    Attributes:
+        frames_encoded: Frames this instance actually ran through an encoder (cache misses).
+    """
+
+    def __init__(self, root: Path | None = None):
+        self.root = Path(root) if root is not None else h2r_home() / "features"
+        self.frames_encoded = 0
+
+    def path(self, encoder: Encoder, episode: Episode, camera: str, image_size: int, output: str = "pooled",
+             augmentation: str = "none") -> Path:
+        view = "state" if not encoder.needs_pixels else f"{camera}-{image_size}"
+        return self.root / encoder.fingerprint[:32] / f"{view}-{output}-{augmentation}" / f"{episode.sha256[:32]}.npy"
+
+    def episode_features(self, encoder: Encoder, episode: Episode, camera: str, image_size: int,
+                         output: str = "pooled") -> np.ndarray:
+        """Features of every frame of one episode, float32 ``(T, D)`` (``(T, N, D)`` for tokens)."""
+        if not episode.sha256:
+            raise ValueError("episode has no sha256; load it through a DemoSet")
+        path = self.path(encoder, episode, camera, image_size, output)
+        if path.exists():
+            return np.load(path, allow_pickle=False)
+        feats = encode_frames(encoder, episode.pixels.get(camera), episode.state, output=output)
+        self.frames_encoded += len(feats)
+        atomic_save_npy(path, feats)
+        return feats
+
+    def demo_features(self, encoder: Encoder, demo_set: DemoSet, cameras: tuple[str, ...], seeds: list[int],
+                      *, output: str = "pooled", progress: bool = True) -> list[dict[str, np.ndarray]]:
+        """Per episode: ``{"features": (T, C*D) camera-concatenated, "agent_pos", "actions"}``."""
+        image_size = demo_set.meta["image_size"]
+        views = cameras if encoder.needs_pixels else ("state",)
+        out = []
+        for seed in tqdm(seeds, desc=f"features {encoder.name}", unit="ep", disable=not progress, leave=False):
+            ep = demo_set.episode(seed)
+            per_cam = [self.episode_features(encoder, ep, cam, image_size, output) for cam in views]
+            out.append({"features": np.concatenate(per_cam, axis=-1), "agent_pos": ep.agent_pos, "actions": ep.actions})
+        return out
+
+
+def encode_frames(encoder: Encoder, frames: np.ndarray | None, states: np.ndarray, *, output: str = "pooled",
+                  batch: int = ENCODE_BATCH) -> np.ndarray:
+    """Run ``encoder`` over ``frames`` (uint8 ``(T, H, W, 3)``) in batches; float32 output."""
+    n = len(states)
+    chunks = []
+    for i in range(0, n, batch):
+        imgs = None if frames is None else frames[i : i + batch]
+        if output == "tokens":
+            chunks.append(encoder.tokens(imgs).numpy())
+        else:
+            chunks.append(encoder.encode(imgs, state=states[i : i + batch]).numpy())
+    return np.concatenate(chunks).astype(np.float32)

@@ -1,0 +1,142 @@
+"""Behaviour cloning as CortexBench trains it on frozen features.
+
+CortexBench's ``BatchNormMLP`` (a BatchNorm over the input, then an MLP with hidden sizes
+(256, 256, 256) and ReLU), trained with MSE, Adam (lr 1e-3) and batch 256. The input at step ``t`` is
+the FLARE fusion of the last ``history_window`` embeddings -- their successive differences followed by
+the newest one, the first frame repeated before the episode start -- with the 4-D proprioception
+appended. With several cameras, the per-camera embeddings are concatenated before fusion.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+from tqdm.auto import tqdm
+
+
+@dataclass(frozen=True)
+class BCConfig:
+    """Training settings of the BC policy."""
+
+    hidden_sizes: tuple[int, ...] = (256, 256, 256)
+    """Widths of the hidden layers."""
+    history_window: int = 3
+    """Embeddings fused per step (FLARE)."""
+    epochs: int = 100
+    """Passes over the demo frames."""
+    batch_size: int = 256
+    """Frames per gradient step."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+
+
+def flare_fuse(embeddings: np.ndarray, window: int) -> np.ndarray:
+    """FLARE history fusion.
+
+    Args:
+        embeddings: ``(T, D)`` per-step embeddings of one episode.
+        window: History length ``K``.
+
+    Returns:
+        ``(T, K*D)``: for each ``t``, ``[e[t-K+2]-e[t-K+1], ..., e[t]-e[t-1], e[t]]``, indices below 0
+        clamped to 0.
+    """
+    t = np.arange(len(embeddings))
+    hist = np.stack([embeddings[np.maximum(t - k, 0)] for k in range(window - 1, -1, -1)], axis=1)  # (T, K, D)
+    deltas = hist[:, 1:] - hist[:, :-1]
+    return np.concatenate([deltas.reshape(len(t), -1), hist[:, -1]], axis=1).astype(np.float32)
+
+
+class BCPolicy(nn.Module):
+    """``BatchNorm1d -> [Linear -> ReLU] x len(hidden) -> Linear``: features ``(B, F)`` to actions ``(B, A)``."""
+
+    def __init__(self, in_dim: int, action_dim: int, hidden_sizes: Sequence[int] = (256, 256, 256)):
+        super().__init__()
+        layers: list[nn.Module] = [nn.BatchNorm1d(in_dim)]
+        prev = in_dim
+        for h in hidden_sizes:
+            layers += [nn.Linear(prev, h), nn.ReLU()]
+            prev = h
+        layers.append(nn.Linear(prev, action_dim))
+        self.net = nn.Sequential(*layers)
+        self.in_dim, self.action_dim = in_dim, action_dim
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(x)
+
+
+def policy_inputs(features: np.ndarray, agent_pos: np.ndarray, window: int) -> np.ndarray:
+    """``(T, K*D + n)`` inputs of one episode from its embeddings ``(T, D)`` and proprio ``(T, n)``."""
+    return np.concatenate([flare_fuse(features, window), agent_pos.astype(np.float32)], axis=1)
+
+
+def train_bc(episodes: list[dict[str, np.ndarray]], config: BCConfig, *, seed: int, progress: bool = True,
+             desc: str = "train bc") -> tuple[BCPolicy, list[float]]:
+    """Train a BC policy on cached features.
+
+    Args:
+        episodes: Per episode ``{"features": (T, D), "agent_pos": (T, n), "actions": (T, A)}``.
+        config: Training settings.
+        seed: Seeds initialisation and batch order.
+
+    Returns:
+        The policy in eval mode and the mean loss of every epoch.
+    """
+    x = np.concatenate([policy_inputs(e["features"], e["agent_pos"], config.history_window) for e in episodes])
+    y = np.concatenate([e["actions"] for e in episodes]).astype(np.float32)
+    x_t, y_t = torch.from_numpy(x), torch.from_numpy(y)
+    gen = torch.Generator().manual_seed(seed)
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        policy = BCPolicy(x.shape[1], y.shape[1], config.hidden_sizes)
+    opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    loss_fn = nn.MSELoss()
+    losses = []
+    policy.train()
+    bar = tqdm(range(config.epochs), desc=desc, unit="epoch", disable=not progress, leave=False)
+    for _ in bar:
+        order = torch.randperm(len(x_t), generator=gen)
+        total, batches = 0.0, 0
+        for i in range(0, len(order), config.batch_size):
+            idx = order[i : i + config.batch_size]
+            if len(idx) < 2:  # BatchNorm needs two samples
+                continue
+            opt.zero_grad()
+            loss = loss_fn(policy(x_t[idx]), y_t[idx])
+            loss.backward()
+            opt.step()
+            total += loss.detach().item()
+            batches += 1
+        losses.append(total / max(batches, 1))
+        bar.set_postfix(loss=f"{losses[-1]:.4f}")
+    policy.eval()
+    return policy, losses
+
+
+class BCActor:
+    """Runs a trained :class:`BCPolicy` step by step on a batch of envs, keeping each env's history."""
+
+    def __init__(self, policy: BCPolicy, window: int):
+        self.policy, self.window = policy, window
+        self._hist: list[list[np.ndarray]] = []
+
+    def reset(self, n: int) -> None:
+        self._hist = [[] for _ in range(n)]
+
+    def act(self, slots: list[int], embeddings: np.ndarray, agent_pos: np.ndarray) -> np.ndarray:
+        """Actions ``(len(slots), A)`` for the envs in ``slots`` given this step's embeddings ``(B, D)``."""
+        rows = []
+        for slot, emb in zip(slots, embeddings):
+            hist = self._hist[slot]
+            hist.append(emb)
+            if len(hist) > self.window:
+                hist.pop(0)
+            seq = np.stack([hist[0]] * (self.window - len(hist)) + hist)
+            rows.append(flare_fuse(seq, self.window)[-1])
+        x = np.concatenate([np.stack(rows), agent_pos.astype(np.float32)], axis=1)
+        with torch.inference_mode():
+            return self.policy(torch.from_numpy(x)).numpy()

@@ -1,0 +1,55 @@
+"""Run presets: ``paper`` follows the paper's protocol, ``quick`` is CPU-sized, ``smoke`` is for tests."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from h2r_envs.errors import UnknownNameError
+
+
+@dataclass(frozen=True)
+class Preset:
+    """How big a run is. Every field is recorded in the result file."""
+
+    name: str
+    """Preset name."""
+    n_demos: int
+    """Expert demos per task (seeds ``0 .. n_demos-1``)."""
+    image_size: int
+    """Side of the rendered frames."""
+    encoder_input_size: int | None
+    """Side of the encoder input (``None``: the encoder's own, 224 for the built-in ViTs)."""
+    epochs: int
+    """BC epochs."""
+    batch_size: int
+    """BC batch size."""
+    n_eval_episodes: int
+    """Evaluation episodes per task and training seed."""
+    max_episode_steps: int | None
+    """Episode limit during evaluation (``None``: the env's own)."""
+    train_seeds: tuple[int, ...]
+    """Training seeds used when ``--seeds`` is not given."""
+    n_envs: int
+    """Evaluation envs run in lockstep."""
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+PRESETS: dict[str, Preset] = {
+    # CortexBench protocol: 25 demos, BC 100 epochs, batch 256, 25 evaluation rollouts, 500 steps.
+    "paper": Preset("paper", n_demos=25, image_size=224, encoder_input_size=None, epochs=100, batch_size=256,
+                    n_eval_episodes=25, max_episode_steps=None, train_seeds=(0, 1, 2), n_envs=8),
+    # Sized for a 2-core CPU: smaller frames and encoder input, fewer demos and rollouts.
+    "quick": Preset("quick", n_demos=15, image_size=112, encoder_input_size=112, epochs=100, batch_size=256,
+                    n_eval_episodes=12, max_episode_steps=None, train_seeds=(0,), n_envs=12),
+    "smoke": Preset("smoke", n_demos=2, image_size=64, encoder_input_size=64, epochs=2, batch_size=64,
+                    n_eval_episodes=2, max_episode_steps=15, train_seeds=(0,), n_envs=2),
+}
+
+
+def get_preset(name: str) -> Preset:
+    """The preset called ``name``; raises :class:`UnknownNameError` with the closest match."""
+    if name not in PRESETS:
+        raise UnknownNameError("preset", name, PRESETS)
+    return PRESETS[name]

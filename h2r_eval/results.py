@@ -1,0 +1,118 @@
+"""Result files: ``results/runs/<run-id>.json``, one per run, schema-versioned (DESIGN.md section 7).
+
+A run is one encoder x suite x policy x preset over its tasks and training seeds; its id is a hash of
+that configuration (encoder fingerprint included). The file is rewritten atomically after every
+finished (task, training seed) cell, so a killed run resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from h2r_eval.storage import atomic_write_json, config_hash
+
+SCHEMA_VERSION = 1
+RESULTS_DIR = Path("results")
+TRACKED_PACKAGES = ("h2r", "torch", "numpy", "gymnasium", "mujoco", "metaworld", "timm", "lerobot", "stable-baselines3")
+
+
+def now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def package_versions() -> dict[str, str]:
+    out = {}
+    for name in TRACKED_PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "absent"
+    return out
+
+
+@lru_cache(maxsize=None)
+def asset_hash(suite: str) -> str:
+    """sha256 over the simulator asset files a suite loads (paths and bytes)."""
+    import hashlib
+
+    if suite == "cortexbench":
+        import metaworld
+
+        root = Path(metaworld.__file__).parent / "assets"
+    else:
+        return "n/a"
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*")):
+        if p.is_file():
+            h.update(str(p.relative_to(root)).encode())
+            h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def run_id(config: dict[str, Any]) -> str:
+    """``<encoder>-<suite>-<policy>-<preset>-<hash>`` from the run configuration."""
+    return f"{config['encoder']}-{config['suite']}-{config['policy']}-{config['preset']}-{config_hash(config, 10)}"
+
+
+class RunRecord:
+    """One result file, loaded if it exists (to resume), saved atomically."""
+
+    def __init__(self, config: dict[str, Any], results_dir: Path = RESULTS_DIR):
+        self.id = run_id(config)
+        self.path = Path(results_dir) / "runs" / f"{self.id}.json"
+        if self.path.exists():
+            self.data = json.loads(self.path.read_text())
+        else:
+            self.data = {
+                "schema_version": SCHEMA_VERSION,
+                "run_id": self.id,
+                "created": now(),
+                "config": config,
+                "fingerprints": {},
+                "counters": {"expert_steps": 0, "frames_encoded": 0, "eval_frames_encoded": 0},
+                "results": {},
+                "timings": {},
+                "complete": False,
+            }
+
+    def has(self, env_id: str, seed: int) -> bool:
+        return str(seed) in self.data["results"].get(env_id, {})
+
+    def add_cell(self, env_id: str, seed: int, cell: dict[str, Any]) -> None:
+        self.data["results"].setdefault(env_id, {})[str(seed)] = cell
+
+    def count(self, **counts: int) -> None:
+        for k, v in counts.items():
+            self.data["counters"][k] = self.data["counters"].get(k, 0) + int(v)
+
+    def time(self, **seconds: float) -> None:
+        for k, v in seconds.items():
+            self.data["timings"][k] = round(self.data["timings"].get(k, 0.0) + float(v), 3)
+
+    def save(self) -> None:
+        self.data["updated"] = now()
+        atomic_write_json(self.path, self.data)
+
+
+def load_runs(results_dir: Path = RESULTS_DIR) -> list[dict[str, Any]]:
+    """Every result file under ``results_dir/runs`` of this schema version, oldest first."""
+    runs = []
+    for p in sorted((Path(results_dir) / "runs").glob("*.json")):
+        data = json.loads(p.read_text())
+        if data.get("schema_version") == SCHEMA_VERSION:
+            runs.append(data)
+    return sorted(runs, key=lambda d: d.get("created", ""))
+
+
+def task_outcomes(run: dict[str, Any], env_id: str) -> tuple[int, int]:
+    """``(successes, episodes)`` pooled over the run's training seeds for one task."""
+    k = n = 0
+    for cell in run["results"].get(env_id, {}).values():
+        k += sum(bool(e["success"]) for e in cell["episodes"])
+        n += len(cell["episodes"])
+    return k, n

@@ -1,0 +1,132 @@
+"""Seeded evaluation: run a policy on fixed evaluation seeds, envs batched in lockstep.
+
+Evaluation seeds are ``100000 + i`` (``EVAL_SEED_BASE``), the same for every encoder, so two encoders
+are compared episode by episode. Success is ``info["is_success"]`` true at any step; an episode ends
+on success unless ``end_on_success=False``. An episode with a MuJoCo warning is marked
+``physics_error`` and counted as a failure. Observations are rendered and encoded for all active envs
+in one encoder call per step.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from tqdm.auto import tqdm
+
+from encoders.base import Encoder
+
+EVAL_SEED_BASE = 100_000
+
+
+def eval_seeds(n: int) -> list[int]:
+    """The first ``n`` evaluation seeds."""
+    return [EVAL_SEED_BASE + i for i in range(n)]
+
+
+@dataclass
+class RolloutTimings:
+    """Seconds spent per part of the evaluation loop."""
+
+    sim: float = 0.0
+    encode: float = 0.0
+    policy: float = 0.0
+
+    def as_dict(self) -> dict[str, float]:
+        return {"sim_s": round(self.sim, 3), "encode_s": round(self.encode, 3), "policy_s": round(self.policy, 3)}
+
+
+def evaluate(
+    env_id: str,
+    encoder: Encoder,
+    actor: Any,
+    seeds: list[int],
+    *,
+    cameras: tuple[str, ...],
+    image_size: int,
+    lighting: str = "default",
+    max_episode_steps: int | None = None,
+    end_on_success: bool = True,
+    n_envs: int = 8,
+    progress: bool = True,
+    desc: str = "eval",
+) -> tuple[list[dict[str, Any]], RolloutTimings, int]:
+    """Evaluate ``actor`` (``reset(n)``, ``act(slots, embeddings, agent_pos)``) on ``seeds``.
+
+    Returns:
+        Per-episode records ``{seed, success, length, physics_error, subgoals, return,
+        first_success_step}`` in seed order, the time breakdown and the number of frames encoded.
+    """
+    obs_mode = "pixels" if encoder.needs_pixels else "state"
+    kwargs: dict[str, Any] = {"image_size": image_size, "lighting": lighting, "obs_mode": obs_mode}
+    if encoder.needs_pixels:
+        kwargs["cameras"] = tuple(cameras)
+    if max_episode_steps is not None:
+        kwargs["max_episode_steps"] = max_episode_steps
+    n_envs = max(1, min(n_envs, len(seeds)))
+    envs = [gym.make(env_id, **kwargs) for _ in range(n_envs)]
+    timings = RolloutTimings()
+    records: dict[int, dict[str, Any]] = {}
+    frames_encoded = 0
+    bar = tqdm(total=len(seeds), desc=desc, unit="ep", disable=not progress, leave=False)
+    try:
+        for start in range(0, len(seeds), n_envs):
+            wave = seeds[start : start + n_envs]
+            actor.reset(len(wave))
+            t0 = time.perf_counter()
+            obs = [envs[i].reset(seed=s)[0] for i, s in enumerate(wave)]
+            timings.sim += time.perf_counter() - t0
+            state = [
+                {"seed": s, "success": False, "length": 0, "physics_error": False, "subgoals": {},
+                 "return": 0.0, "first_success_step": None}
+                for s in wave
+            ]
+            active = list(range(len(wave)))
+            while active:
+                t0 = time.perf_counter()
+                bases = [envs[i].unwrapped for i in active]
+                proprio = np.stack([b.agent_pos() for b in bases])
+                priv = np.stack([b.privileged_state() for b in bases])
+                if encoder.needs_pixels:
+                    emb = np.concatenate(
+                        [encoder.encode(np.stack([obs[i]["pixels"][c] for i in active])).numpy() for c in cameras],
+                        axis=1,
+                    )
+                    frames_encoded += len(active) * len(cameras)
+                else:
+                    emb = encoder.encode(None, state=priv).numpy()
+                t1 = time.perf_counter()
+                actions = actor.act(active, emb, proprio)
+                t2 = time.perf_counter()
+                timings.encode += t1 - t0
+                timings.policy += t2 - t1
+                still = []
+                for i, a in zip(active, actions):
+                    o, r, term, trunc, info = envs[i].step(np.clip(a, -1.0, 1.0))
+                    obs[i] = o
+                    rec = state[i]
+                    rec["length"] += 1
+                    rec["return"] += float(r)
+                    for k, v in info["subgoals"].items():
+                        rec["subgoals"][k] = rec["subgoals"].get(k, False) or bool(v)
+                    if info["physics_warnings"] > 0:
+                        rec["physics_error"] = True
+                    if info["is_success"] and rec["first_success_step"] is None:
+                        rec["first_success_step"] = rec["length"]
+                    done = term or trunc or (end_on_success and info["is_success"]) or rec["physics_error"]
+                    if done:
+                        rec["success"] = rec["first_success_step"] is not None and not rec["physics_error"]
+                        records[rec["seed"]] = rec
+                        bar.update(1)
+                    else:
+                        still.append(i)
+                timings.sim += time.perf_counter() - t2
+                active = still
+    finally:
+        bar.close()
+        for env in envs:
+            env.close()
+    return [records[s] for s in seeds], timings, frames_encoded
