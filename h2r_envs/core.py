@@ -97,8 +97,8 @@ class MujocoCameras:
 class SceneLighting:
     """Applies the ``lighting`` modes to a MuJoCo model, always starting from its shipped lights."""
 
-    def __init__(self, model: Any):
-        self._model = model
+    def __init__(self, model: Any, data: Any):
+        self._model, self._data = model, data
         self._diffuse = model.light_diffuse.copy()
         self._specular = model.light_specular.copy()
         self._dir = model.light_dir.copy()
@@ -125,6 +125,10 @@ class SceneLighting:
         m.light_pos[:] = self._pos @ rot.T
         m.vis.headlight.diffuse[:] = np.clip(self._head_diffuse * intensity * tint, 0.0, 1.0)
         m.vis.headlight.ambient[:] = np.clip(self._head_ambient * intensity, 0.0, 1.0)
+        # World-frame light poses (data.light_xpos / light_xdir) are derived by mj_camlight.
+        import mujoco
+
+        mujoco.mj_camlight(m, self._data)
 
 
 def check_choice(kind: str, value: str, choices: Sequence[str]) -> str:

@@ -85,7 +85,11 @@ def evaluate(
                 for s in wave
             ]
             active = list(range(len(wave)))
+            step = 0
             while active:
+                step += 1
+                if step % 25 == 0:
+                    bar.set_postfix(step=step, active=len(active), refresh=True)
                 t0 = time.perf_counter()
                 bases = [envs[i].unwrapped for i in active]
                 proprio = np.stack([b.agent_pos() for b in bases])
@@ -123,7 +127,7 @@ def evaluate(
                         bar.update(1)
                     else:
                         still.append(i)
-                timings.sim += time.perf_counter() - t2
+                timings.sim += time.perf_counter() - t2  # env step, rendering included
                 active = still
     finally:
         bar.close()

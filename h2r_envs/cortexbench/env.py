@@ -91,7 +91,7 @@ class CortexBenchEnv(H2REnv):
         agent_pos_space = spaces.Box(low[:4], high[:4], dtype=np.float32)
         self._build_spaces(4, agent_pos_space, state_space)
 
-        self._scene_lighting = SceneLighting(mw.model)
+        self._scene_lighting = SceneLighting(mw.model, mw.data)
         self._cameras = MujocoCameras(mw.model, self.image_size, flip=_FLIPPED) if obs_mode == "pixels" or render_mode else None
         self._state = np.zeros(low.shape, np.float32)
         self._warnings_at_reset = 0

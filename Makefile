@@ -1,0 +1,39 @@
+# h2r: `make demo` sets everything up and runs the main job; `make test` sets up and runs the tests.
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.h2r-installed
+UV     := $(BIN)/uv
+export MUJOCO_GL ?= egl
+
+.PHONY: setup demo test test-all bench lock clean
+
+$(STAMP): pyproject.toml requirements.lock
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check uv==0.13.8
+	$(UV) pip sync --python $(BIN)/python requirements.lock
+	$(UV) pip install --python $(BIN)/python --no-deps --editable .
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+# The main job on the embedded default: expert demos on the three CortexBench tasks, features from
+# the built-in encoders, BC, seeded evaluation, results/runs/*.json and results/LEADERBOARD.md.
+demo: setup
+	$(BIN)/h2r-eval --encoder random-vit-tiny,oracle-state --suite cortexbench --policy bc --preset quick
+
+test: setup
+	$(BIN)/python -m pytest -q
+
+test-all: setup
+	$(BIN)/python -m pytest -q -m "slow or not slow"
+
+bench: setup
+	cd bench && ../$(BIN)/python render.py && ../$(BIN)/python overhead.py
+
+# Re-resolve the pinned stack into requirements.lock (hashes included).
+lock:
+	$(UV) pip compile pyproject.toml --python-version 3.11 --generate-hashes -o requirements.lock
+
+clean:
+	rm -rf $(VENV)

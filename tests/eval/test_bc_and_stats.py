@@ -1,0 +1,53 @@
+"""BC (FLARE fusion, training, step-by-step actor) and the Wilson interval."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from h2r_eval.policies.bc import BCActor, BCConfig, flare_fuse, policy_inputs, train_bc
+from h2r_eval.stats import wilson_interval
+
+
+def test_flare_fuse_values():
+    e = np.array([[1.0], [3.0], [6.0]])
+    out = flare_fuse(e, 3)
+    # t=0: history [1,1,1] -> deltas 0,0 then 1; t=2: [1,3,6] -> 2,3 then 6
+    np.testing.assert_array_equal(out, [[0, 0, 1], [0, 2, 3], [2, 3, 6]])
+
+
+def test_bc_fits_a_linear_map_and_actor_matches_training_inputs():
+    rng = np.random.default_rng(0)
+    w = rng.normal(size=(5 * 3 + 2, 2)).astype(np.float32)
+    episodes = []
+    for _ in range(4):
+        feats = rng.normal(size=(60, 5)).astype(np.float32)
+        pos = rng.normal(size=(60, 2)).astype(np.float32)
+        episodes.append({"features": feats, "agent_pos": pos, "actions": np.tanh(policy_inputs(feats, pos, 3) @ w / 4)})
+    policy, losses = train_bc(episodes, BCConfig(epochs=60, batch_size=32), seed=0, progress=False)
+    assert losses[-1] < 0.2 * losses[0]
+    again, losses2 = train_bc(episodes, BCConfig(epochs=60, batch_size=32), seed=0, progress=False)
+    assert losses2 == losses, "same seed, same training"
+    actor = BCActor(policy, 3)
+    actor.reset(1)
+    ep = episodes[0]
+    import torch
+
+    with torch.inference_mode():
+        batch = policy(torch.from_numpy(policy_inputs(ep["features"], ep["agent_pos"], 3))).numpy()
+    step = [actor.act([0], ep["features"][t : t + 1], ep["agent_pos"][t : t + 1])[0] for t in range(10)]
+    np.testing.assert_allclose(np.stack(step), batch[:10], rtol=1e-5, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "k,n,expected",
+    [(0, 10, (0.0, 0.2775)), (5, 10, (0.2366, 0.7634)), (10, 10, (0.7225, 1.0)), (18, 25, (0.5242, 0.8572))],
+)
+def test_wilson_interval(k, n, expected):
+    lo, hi = wilson_interval(k, n)
+    assert lo == pytest.approx(expected[0], abs=1e-4) and hi == pytest.approx(expected[1], abs=1e-4)
+
+
+def test_wilson_rejects_bad_counts():
+    with pytest.raises(ValueError):
+        wilson_interval(3, 2)

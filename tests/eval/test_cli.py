@@ -1,0 +1,80 @@
+"""The CLI: one-line errors with exit code 2, the smoke run end to end, cached reruns, report."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from h2r_eval.cli import main
+
+
+def _run(*args, env=None):
+    return subprocess.run([sys.executable, "-m", "h2r_eval.cli", *args], capture_output=True, text=True,
+                          env={**os.environ, **(env or {})})
+
+
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["--encoder", "random-vit-tny", "--suite", "cortexbench"], "did you mean 'random-vit-tiny'"),
+        (["--encoder", "random-vit-tiny", "--suite", "cortexbnch"], "did you mean 'cortexbench'"),
+        (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--policy", "bcc"], "did you mean 'bc'"),
+        (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--preset", "quik"], "did you mean 'quick'"),
+        (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--tasks", "Hamer"], "did you mean 'Hammer'"),
+        (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--cameras", "corner9"], "valid: behindGripper"),
+        (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--lighting", "dark"], "valid: default"),
+        (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--seeds", "a"], "comma-separated integers"),
+        (["envs", "--suite", "pushtt"], "unknown suite 'pushtt'"),
+        (["demos", "record", "--suite", "cortexbench", "--n", "-1"], "positive integer"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(args, needle):
+    out = _run(*args)
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in out.stderr
+    assert out.stdout == ""
+
+
+def test_smoke_run_end_to_end_and_cached_rerun(tmp_path, capsys):
+    results = tmp_path / "results"
+    args = ["--encoder", "random-vit-tiny,oracle-state", "--suite", "cortexbench", "--tasks", "ButtonPress",
+            "--preset", "smoke", "--results", str(results), "--no-progress"]
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert "| random-vit-tiny | bc | smoke |" in printed and "| oracle-state | bc | smoke |" in printed
+    runs = sorted((results / "runs").glob("*.json"))
+    assert len(runs) == 2
+    data = next(json.loads(p.read_text()) for p in runs if p.name.startswith("random-vit-tiny"))
+    assert data["schema_version"] == 1 and data["complete"]
+    cell = data["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]
+    assert [e["seed"] for e in cell["episodes"]] == [100000, 100001]
+    assert all({"seed", "success", "length", "physics_error", "subgoals"} <= set(e) for e in cell["episodes"])
+    assert all(1 <= e["length"] <= 15 for e in cell["episodes"])
+    assert data["counters"]["frames_encoded"] > 0
+    assert set(data["fingerprints"]) >= {"packages", "assets", "encoder", "demos"}
+    assert data["fingerprints"]["packages"]["metaworld"] == "3.1.1"
+    # A rerun with the results gone: demos and features come from the caches.
+    for p in runs:
+        p.unlink()
+    assert main(args) == 0
+    rerun = next(json.loads(p.read_text()) for p in (results / "runs").glob("random-vit-tiny*.json"))
+    assert rerun["counters"]["expert_steps"] == 0 and rerun["counters"]["frames_encoded"] == 0
+    new, old = (d["results"]["h2r/CortexBench-ButtonPress-v0"]["0"] for d in (rerun, data))
+    assert new["episodes"] == old["episodes"] and new["final_train_loss"] == old["final_train_loss"], "same seeds, same outcome"
+    board = (results / "LEADERBOARD.md").read_text()
+    assert "random-vit-tiny" in board and "ButtonPress" in board and "[" in board
+
+
+def test_report_and_listings(tmp_path, capsys):
+    assert main(["report", "--results", str(tmp_path)]) == 0
+    assert "No runs yet" in (tmp_path / "LEADERBOARD.md").read_text()
+    assert main(["encoders"]) == 0
+    assert "random-vit-b16" in capsys.readouterr().out
+    assert main(["envs", "--episodes", "2", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "h2r/CortexBench-Hammer-v0" in out and "2/2 (100%)" in out

@@ -1,0 +1,83 @@
+"""The demo store: exact round trip, resume without re-recording, LeRobotDataset export."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from h2r_eval.data import DemoStore, Episode, record_episode
+from h2r_envs import experts
+
+ENV = "h2r/CortexBench-ButtonPress-v0"
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    return DemoStore(tmp_path_factory.mktemp("demos"))
+
+
+def test_round_trip_is_exact(store):
+    demo_set, steps = store.record(ENV, [0, 1], cameras=("corner2",), image_size=48, progress=False)
+    assert steps > 0
+    env = gym.make(ENV, cameras=("corner2",), image_size=48)
+    fresh = record_episode(env, experts.make(ENV), 1)
+    env.close()
+    stored = demo_set.episode(1)
+    for key, value in fresh.arrays().items():
+        np.testing.assert_array_equal(stored.arrays()[key], value, err_msg=key)
+    assert stored.pixels["corner2"].dtype == np.uint8 and stored.pixels["corner2"].shape[1:] == (48, 48, 3)
+    assert stored.state.shape == (len(stored), 39) and stored.succeeded
+    # the stored state is the state at each frame: frame t was rendered from state t
+    assert np.array_equal(stored.agent_pos, stored.state[:, :4])
+
+
+def test_more_seeds_reuse_the_recorded_ones(store):
+    first, _ = store.record(ENV, [0, 1], cameras=("corner2",), image_size=48, progress=False)
+    again, steps = store.record(ENV, [0, 1], cameras=("corner2",), image_size=48, progress=False)
+    assert steps == 0 and again.fingerprint == first.fingerprint
+    more, steps = store.record(ENV, [0, 1, 2], cameras=("corner2",), image_size=48, progress=False)
+    assert steps == len(more.episode(2)) and more.fingerprint != first.fingerprint
+
+
+def test_killed_recording_resumes_from_an_unindexed_file(store):
+    demo_set, _ = store.record(ENV, [0], cameras=("corner2",), image_size=40, progress=False)
+    ep = demo_set.episode(0)
+    (demo_set.directory / "index.json").unlink()  # as if killed after the episode file was renamed
+    again, steps = store.record(ENV, [0], cameras=("corner2",), image_size=40, progress=False)
+    assert steps == 0 and again.index["0"]["sha256"] == ep.sha256
+
+
+def test_lerobot_export_round_trip(store, tmp_path):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from h2r_eval.export import export_lerobot
+
+    demo_set, _ = store.record(ENV, [0, 1], cameras=("corner2",), image_size=48, progress=False)
+    export_lerobot(demo_set, tmp_path / "ds", progress=False)
+    ds = LeRobotDataset("h2r/test", root=tmp_path / "ds")
+    eps = [demo_set.episode(s) for s in (0, 1)]
+    assert ds.num_episodes == 2 and len(ds) == sum(len(e) for e in eps)
+    item = ds[len(eps[0]) + 3]  # episode 1, frame 3
+    img = (item["observation.images.corner2"].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+    np.testing.assert_array_equal(img, eps[1].pixels["corner2"][3])
+    np.testing.assert_allclose(item["action"].numpy(), eps[1].actions[3])
+    np.testing.assert_allclose(item["observation.environment_state"].numpy(), eps[1].state[3])
+    assert item["task"] == "press the button down from the top"
+
+
+def test_export_refuses_an_existing_directory(store, tmp_path):
+    from h2r_eval.export import export_lerobot
+    from h2r_envs.errors import ConfigError
+
+    demo_set, _ = store.record(ENV, [0], cameras=("corner2",), image_size=48, progress=False)
+    (tmp_path / "ds").mkdir()
+    with pytest.raises(ConfigError, match="already exists"):
+        export_lerobot(demo_set, tmp_path / "ds", progress=False)
+
+
+def test_episode_file_is_plain_npz(store):
+    demo_set, _ = store.record(ENV, [0], cameras=("corner2",), image_size=48, progress=False)
+    with np.load(demo_set.episode_path(0), allow_pickle=False) as z:  # no pickled objects inside
+        assert "pixels/corner2" in z.files and "state" in z.files
+    assert isinstance(Episode.from_file(demo_set.episode_path(0)), Episode)

@@ -1,0 +1,52 @@
+"""The feature cache: same inputs, no re-encoding; keys separate encoders and views."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import encoders
+from h2r_eval.data import DemoStore
+from h2r_eval.features import FeatureCache
+
+ENV = "h2r/CortexBench-Hammer-v0"
+
+
+@pytest.fixture(scope="module")
+def demo_set(tmp_path_factory):
+    ds, _ = DemoStore(tmp_path_factory.mktemp("demos")).record(ENV, [0], cameras=("corner2",), image_size=32, progress=False)
+    return ds
+
+
+def test_second_run_encodes_nothing(demo_set, tmp_path):
+    enc = encoders.make("random-vit-tiny", input_size=32)
+    cache = FeatureCache(tmp_path)
+    first = cache.demo_features(enc, demo_set, ("corner2",), [0], progress=False)
+    n = len(demo_set.episode(0))
+    assert cache.frames_encoded == n
+    second_cache = FeatureCache(tmp_path)
+    second = second_cache.demo_features(enc, demo_set, ("corner2",), [0], progress=False)
+    assert second_cache.frames_encoded == 0
+    np.testing.assert_array_equal(first[0]["features"], second[0]["features"])
+    assert first[0]["features"].shape == (n, enc.dim)
+    # the cached features are the encoder's output on the stored frames
+    direct = enc.encode(demo_set.episode(0).pixels["corner2"][:5]).numpy()
+    np.testing.assert_allclose(first[0]["features"][:5], direct, rtol=1e-5, atol=1e-5)
+
+
+def test_keys_separate_encoders_and_outputs(demo_set, tmp_path):
+    cache = FeatureCache(tmp_path)
+    ep = demo_set.episode(0)
+    a = encoders.make("random-vit-tiny", input_size=32)
+    b = encoders.make("random-vit-tiny", input_size=48)
+    assert a.fingerprint != b.fingerprint
+    assert cache.path(a, ep, "corner2", 32) != cache.path(b, ep, "corner2", 32)
+    assert cache.path(a, ep, "corner2", 32) != cache.path(a, ep, "corner2", 32, output="tokens")
+    tokens = cache.episode_features(a, ep, "corner2", 32, output="tokens")
+    assert tokens.shape == (len(ep), 4, a.dim)
+
+
+def test_oracle_features_are_the_state(demo_set, tmp_path):
+    cache = FeatureCache(tmp_path)
+    out = cache.demo_features(encoders.make("oracle-state"), demo_set, ("corner2",), [0], progress=False)
+    np.testing.assert_array_equal(out[0]["features"], demo_set.episode(0).state)
