@@ -11,32 +11,43 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def interleaved_ms(ours: Callable[[], object], peer: Callable[[], object], *, frames: int = 200, warmup: int = 20,
-                   repeats: int = 3, between: Callable[[], object] | None = None) -> tuple[list[float], list[float]]:
-    """Per repeat, the median ms of ``ours()`` and of ``peer()``, called alternately.
+                   repeats: int = 3, between: Callable[[], object] | None = None,
+                   before_each: Callable[[], object] | None = None) -> tuple[list[float], list[float], list[float]]:
+    """Per repeat, the median ms of ``ours()``, of ``peer()`` (called alternately) and of their paired difference.
 
     Each repeat warms both up with ``warmup`` calls, then times ``frames`` calls of each, interleaved,
-    so drift on the machine affects both alike. ``between`` (untimed) runs before every pair.
+    so drift on the machine affects both alike; the order
+    alternates every call. ``between`` (untimed) runs before every pair, ``before_each`` (untimed)
+    before every single call.
     """
     between = between or (lambda: None)
-    ours_med, peer_med = [], []
+    before_each = before_each or (lambda: None)
+    ours_med, peer_med, paired = [], [], []
     for _ in range(repeats):
         for _ in range(warmup):
             between()
             ours()
             peer()
         a, b = [], []
-        for _ in range(frames):
+        for i in range(frames):
             between()
+            # Alternate which goes first, so neither always runs on caches the other warmed.
+            first, second = (ours, peer) if i % 2 == 0 else (peer, ours)
+            before_each()
             t0 = time.perf_counter_ns()
-            ours()
+            first()
             t1 = time.perf_counter_ns()
-            peer()
+            before_each()
             t2 = time.perf_counter_ns()
-            a.append((t1 - t0) / 1e6)
-            b.append((t2 - t1) / 1e6)
+            second()
+            t3 = time.perf_counter_ns()
+            ta, tb = ((t1 - t0), (t3 - t2)) if i % 2 == 0 else ((t3 - t2), (t1 - t0))
+            a.append(ta / 1e6)
+            b.append(tb / 1e6)
         ours_med.append(statistics.median(a))
         peer_med.append(statistics.median(b))
-    return ours_med, peer_med
+        paired.append(statistics.median(x - y for x, y in zip(a, b)))
+    return ours_med, peer_med, paired
 
 
 def fmt(values: list[float]) -> str:

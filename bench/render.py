@@ -5,17 +5,62 @@ timed: ours (``MujocoCameras``: no multisampling, shadows, reflections, skybox) 
 ``env.render()`` (its scene settings: 4x multisampling, 4096 shadow map). Median of 200 frames after
 20 warm-up frames, the two interleaved, 3 repeats. Target: ours >= 5x faster.
 
+Each task runs in a fresh process: gymnasium's offscreen viewer renders black frames once an earlier
+EGL context in the same process has been freed, which would flatter the peer.
+
     python bench/render.py [--size 224] [--frames 200]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
+import subprocess
+import sys
 
 import numpy as np
 
 from common import fmt, interleaved_ms
+
+
+def measure(env_id: str, size: int, frames: int, repeats: int) -> dict:
+    import gymnasium as gym
+    from metaworld.env_dict import ALL_V3_ENVIRONMENTS
+
+    import h2r_envs
+
+    spec = h2r_envs.get_spec(env_id)
+    ours = gym.make(env_id, cameras=("corner2",), image_size=size)
+    ours.reset(seed=0)
+    peer = ALL_V3_ENVIRONMENTS[spec.kwargs["metaworld_name"]](
+        render_mode="rgb_array", camera_name="corner2", width=size, height=size
+    )
+    peer._set_task_called, peer._freeze_rand_vec, peer.seeded_rand_vec = True, False, True
+    peer.reset()
+    peer.render()  # creates MetaWorld's offscreen viewer
+    viewer = peer.mujoco_renderer.viewer
+    base = ours.unwrapped
+    rng = np.random.default_rng(0)
+
+    def step_both():
+        a = rng.uniform(-1, 1, 4).astype(np.float32)
+        for env in (ours, peer):
+            *_, trunc, _ = env.step(a)
+            if trunc:
+                env.reset()
+
+    def render_peer():
+        # gymnasium makes its context current only when it holds two viewers; with our renderer in
+        # the same process the peer must do it itself, as any second renderer would.
+        viewer.make_context_current()
+        return peer.render()
+
+    ours_ms, peer_ms, _ = interleaved_ms(lambda: base._render_camera("corner2"), render_peer,
+                                         frames=frames, repeats=repeats, between=step_both)
+    frame_ours, frame_peer = base._render_camera("corner2"), render_peer()
+    assert frame_ours.mean() > 10 and frame_peer.mean() > 10, "a renderer returned a blank frame"
+    return {"ours": ours_ms, "peer": peer_ms}
 
 
 def main() -> None:
@@ -23,41 +68,27 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=224)
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--task", help=argparse.SUPPRESS)  # one task in this process (used by the driver)
     args = ap.parse_args()
-
-    import gymnasium as gym
-    from metaworld.env_dict import ALL_V3_ENVIRONMENTS
+    if args.task:
+        print(json.dumps(measure(args.task, args.size, args.frames, args.repeats)))
+        return
 
     import h2r_envs
 
-    print(f"ms per {args.size}x{args.size} frame (median of {args.frames} after 20 warm-up, {args.repeats} repeats)")
+    print(f"ms per {args.size}x{args.size} frame, corner2 (median of {args.frames} after 20 warm-up, "
+          f"interleaved, {args.repeats} repeats)")
     print(f"{'task':34s} {'ours':>22s} {'MetaWorld default':>22s} {'ratio':>7s}")
     ratios = []
     for spec in h2r_envs.suite_specs("cortexbench"):
-        ours = gym.make(spec.env_id, cameras=("corner2",), image_size=args.size)
-        ours.reset(seed=0)
-        peer = ALL_V3_ENVIRONMENTS[spec.kwargs["metaworld_name"]](
-            render_mode="rgb_array", camera_name="corner2", width=args.size, height=args.size
+        out = subprocess.run(
+            [sys.executable, __file__, "--task", spec.env_id, "--size", str(args.size), "--frames", str(args.frames),
+             "--repeats", str(args.repeats)], capture_output=True, text=True, check=True,
         )
-        peer._set_task_called, peer._freeze_rand_vec, peer.seeded_rand_vec = True, False, True
-        peer.reset()
-        rng = np.random.default_rng(0)
-        base = ours.unwrapped
-
-        def step_both():
-            a = rng.uniform(-1, 1, 4).astype(np.float32)
-            for env in (ours, peer):
-                *_, trunc, _ = env.step(a)
-                if trunc:
-                    env.reset()
-
-        ours_ms, peer_ms = interleaved_ms(lambda: base._render_camera("corner2"), peer.render,
-                                          frames=args.frames, repeats=args.repeats, between=step_both)
-        ratio = statistics.median(peer_ms) / statistics.median(ours_ms)
+        res = json.loads(out.stdout.strip().splitlines()[-1])
+        ratio = statistics.median(res["peer"]) / statistics.median(res["ours"])
         ratios.append(ratio)
-        print(f"{spec.env_id:34s} {fmt(ours_ms):>22s} {fmt(peer_ms):>22s} {ratio:6.1f}x")
-        ours.close()
-        peer.close()
+        print(f"{spec.env_id:34s} {fmt(res['ours']):>22s} {fmt(res['peer']):>22s} {ratio:6.1f}x", flush=True)
     print(f"min ratio {min(ratios):.1f}x (target >= 5x): {'PASS' if min(ratios) >= 5 else 'FAIL'}")
 
 

@@ -204,12 +204,16 @@ class H2REnv(gym.Env):
         """Reset the simulator, drawing every random choice from ``self.np_random``."""
 
     @abstractmethod
-    def _sim_step(self, action: np.ndarray) -> tuple[float, bool, bool, dict[str, bool], dict[str, Any]]:
-        """Apply a checked action; return ``(reward, truncated, is_success, subgoals, extras)``."""
+    def _sim_step(self, action: np.ndarray) -> tuple[float, bool, dict[str, Any]]:
+        """Apply a checked action; return ``(reward, truncated, info)``.
+
+        ``info`` is a fresh dict holding ``is_success`` (bool), ``subgoals`` (dict of bool) and the
+        task's scalars; :meth:`step` adds ``task`` and ``physics_warnings``.
+        """
 
     @abstractmethod
-    def _sim_evaluate(self) -> tuple[bool, dict[str, bool], dict[str, Any]]:
-        """``(is_success, subgoals, extras)`` of the current state (used after reset)."""
+    def _sim_evaluate(self) -> dict[str, Any]:
+        """The ``info`` dict of the current state, as :meth:`_sim_step` builds it (used after reset)."""
 
     @abstractmethod
     def _render_camera(self, camera: str) -> np.ndarray:
@@ -237,17 +241,17 @@ class H2REnv(gym.Env):
         self._sim_reset()
         if self.lighting != "default":
             self._scene_lighting.apply(self.lighting, self.np_random)
-        success, subgoals, extras = self._sim_evaluate()
-        return self._observation(), self._info(success, subgoals, extras)
+        return self._observation(), self._complete_info(self._sim_evaluate())
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float32)
         if a.shape != self._action_shape:
             raise InvalidActionError(f"action must have shape {self._action_shape}, got {a.shape}")
-        if not np.isfinite(a).all():
-            raise InvalidActionError(f"action has non-finite entries: {a.tolist()}")
-        reward, truncated, success, subgoals, extras = self._sim_step(a)
-        return self._observation(), reward, False, truncated, self._info(success, subgoals, extras)
+        values = a.tolist()  # math.isfinite on a short list is ~4x cheaper than np.isfinite(a).all()
+        if not all(map(math.isfinite, values)):
+            raise InvalidActionError(f"action has non-finite entries: {values}")
+        reward, truncated, info = self._sim_step(a)
+        return self._observation(), reward, False, truncated, self._complete_info(info)
 
     def render(self):
         if self.render_mode == "rgb_array":
@@ -263,15 +267,9 @@ class H2REnv(gym.Env):
             "agent_pos": self._agent_pos(),
         }
 
-    def _info(self, success: bool, subgoals: dict[str, bool], extras: dict[str, Any]) -> dict[str, Any]:
-        info = {
-            "is_success": bool(success),
-            "subgoals": subgoals,
-            "task": self.instruction,
-            "physics_warnings": self._physics_warnings(),
-        }
-        if extras:
-            info.update(extras)
+    def _complete_info(self, info: dict[str, Any]) -> dict[str, Any]:
+        info["task"] = self.instruction
+        info["physics_warnings"] = self._physics_warnings()
         return info
 
 

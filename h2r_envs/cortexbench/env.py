@@ -82,7 +82,7 @@ class CortexBenchEnv(H2REnv):
         mw._partially_observable = False
         mw.__dict__.pop("sawyer_observation_space", None)
         self._mw = mw
-        self._subgoal_keys = _SUBGOALS[metaworld_name]
+        self._subgoal_keys = tuple((name, key, thr) for name, (key, thr) in _SUBGOALS[metaworld_name].items())
 
         mw_space = mw.sawyer_observation_space
         low, high = mw_space.low.astype(np.float32), mw_space.high.astype(np.float32)
@@ -94,6 +94,7 @@ class CortexBenchEnv(H2REnv):
         self._scene_lighting = SceneLighting(mw.model, mw.data)
         self._cameras = MujocoCameras(mw.model, self.image_size, flip=_FLIPPED) if obs_mode == "pixels" or render_mode else None
         self._state = np.zeros(low.shape, np.float32)
+        self._warning_counts = mw.data.warning.number  # a live view of MuJoCo's warning counters
         self._warnings_at_reset = 0
 
     # --- hooks --------------------------------------------------------------------------------
@@ -108,28 +109,29 @@ class CortexBenchEnv(H2REnv):
         mw._prev_obs = current
         obs = np.hstack((current, current, mw._get_pos_goal()))
         self._state = np.clip(obs.astype(np.float32), self._state_low, self._state_high)
-        self._warnings_at_reset = int(self._mw.data.warning.number.sum())
-        self._last_info = None
+        self._warnings_at_reset = sum(self._warning_counts.tolist())
 
     def _sim_step(self, action: np.ndarray):
         obs, reward, _, truncated, info = self._mw.step(action)
         self._state = obs.astype(np.float32)
-        self._last_info = info
-        success, subgoals, extras = self._evaluate_info(info)
-        return float(reward), bool(truncated), success, subgoals, extras
+        return reward, truncated, self._contract_info(info)
 
-    def _evaluate_info(self, info: dict[str, Any]):
-        subgoals = {name: bool(info[key] >= thr) for name, (key, thr) in self._subgoal_keys.items()}
-        extras = {
-            "near_object": float(info["near_object"]),
-            "grasp_reward": float(info["grasp_reward"]),
-            "in_place_reward": float(info["in_place_reward"]),
+    def _contract_info(self, mw_info: dict[str, Any]) -> dict[str, Any]:
+        """MetaWorld's info in the contract layout (its ``success`` becomes ``is_success``).
+
+        MetaWorld's scalars are Python or numpy floats (a float subclass) and are passed on as they are.
+        """
+        return {
+            "is_success": mw_info["success"] > 0,
+            "subgoals": {name: bool(mw_info[key] >= thr) for name, key, thr in self._subgoal_keys},
+            "near_object": mw_info["near_object"],
+            "grasp_reward": mw_info["grasp_reward"],
+            "in_place_reward": mw_info["in_place_reward"],
         }
-        return bool(info["success"]), subgoals, extras
 
     def _sim_evaluate(self):
         _, info = self._mw.evaluate_state(self._state.astype(np.float64), np.zeros(4, np.float32))
-        return self._evaluate_info(info)
+        return self._contract_info(info)
 
     def _render_camera(self, camera: str) -> np.ndarray:
         if self._cameras is None:
@@ -140,7 +142,7 @@ class CortexBenchEnv(H2REnv):
         return self._state[:4].copy()
 
     def _physics_warnings(self) -> int:
-        count = int(self._mw.data.warning.number.sum()) - self._warnings_at_reset
+        count = sum(self._warning_counts.tolist()) - self._warnings_at_reset
         return count + int(self._mw._did_see_sim_exception)
 
     def privileged_state(self) -> np.ndarray:

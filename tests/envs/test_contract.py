@@ -134,3 +134,18 @@ def test_expert_succeeds_and_reports_subgoals(env_id):
 def test_unknown_expert():
     with pytest.raises(UnknownNameError, match="CortexBench-Hammer-v0"):
         experts.make("h2r/CortexBench-Hamer-v0")
+
+
+def test_frames_stay_valid_after_another_env_is_closed():
+    # Closing an env frees its EGL context; the renderers of the others must keep drawing real frames.
+    a = gym.make(ASSEMBLY, image_size=48)
+    b = gym.make("h2r/CortexBench-Hammer-v0", image_size=48)
+    a.reset(seed=0)
+    b.reset(seed=0)
+    a.close()
+    obs, _ = b.reset(seed=1)
+    c = gym.make(ASSEMBLY, image_size=48)
+    obs_c, _ = c.reset(seed=0)
+    assert obs["pixels"]["corner2"].mean() > 20 and obs_c["pixels"]["corner2"].mean() > 20
+    b.close()
+    c.close()
