@@ -50,3 +50,14 @@ def test_oracle_features_are_the_state(demo_set, tmp_path):
     cache = FeatureCache(tmp_path)
     out = cache.demo_features(encoders.make("oracle-state"), demo_set, ("corner2",), [0], progress=False)
     np.testing.assert_array_equal(out[0]["features"], demo_set.episode(0).state)
+
+
+def test_several_cameras_are_concatenated(tmp_path):
+    ds, _ = DemoStore(tmp_path / "demos").record(ENV, [0], cameras=("corner2", "gripperPOV"), image_size=32,
+                                                 progress=False)
+    enc = encoders.make("random-vit-tiny", input_size=32)
+    cache = FeatureCache(tmp_path / "features")
+    both = cache.demo_features(enc, ds, ("corner2", "gripperPOV"), [0], progress=False)[0]["features"]
+    one = cache.demo_features(enc, ds, ("gripperPOV",), [0], progress=False)[0]["features"]
+    assert both.shape[1] == 2 * enc.dim
+    np.testing.assert_array_equal(both[:, enc.dim :], one)
