@@ -8,6 +8,8 @@
 from __future__ import annotations
 
 from encoders.base import Encoder
+from encoders.cards import Card, load_card, zoo_cards
+from encoders.checkpoints import CheckpointError, UnsafeCheckpointError
 from encoders.registry import available, make, names
 
-__all__ = ["Encoder", "available", "make", "names"]
+__all__ = ["Card", "CheckpointError", "Encoder", "UnsafeCheckpointError", "available", "load_card", "make", "names", "zoo_cards"]

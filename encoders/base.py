@@ -15,6 +15,16 @@ IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 
 
+def resize_shorter(x: torch.Tensor, size: int) -> torch.Tensor:
+    """Resize ``(B, C, H, W)`` so the shorter side is ``size`` (torchvision ``Resize(size)`` semantics)."""
+    h, w = x.shape[-2:]
+    if h <= w:
+        new_h, new_w = size, int(size * w / h)
+    else:
+        new_h, new_w = int(size * h / w), size
+    return F.interpolate(x, size=(new_h, new_w), mode="bilinear", antialias=True, align_corners=False)
+
+
 def state_dict_sha256(module: torch.nn.Module) -> str:
     """sha256 over parameter names, shapes and bytes, in state-dict order."""
     h = hashlib.sha256()
@@ -83,29 +93,43 @@ class TorchImageEncoder(Encoder):
         pooling: str = "cls",
         device: str | torch.device | None = None,
         weights_sha256: str | None = None,
+        resize: int | None = None,
     ):
         self.name = name
         self.device = torch.device(device or "cpu")
         self.model = model.eval().requires_grad_(False).to(self.device)
         self.input_size = int(input_size)
+        self.resize = int(resize) if resize else None
         self.dim = int(dim)
         self.pooling = pooling
         self._mean = torch.tensor(mean, device=self.device).view(1, 3, 1, 1)
         self._std = torch.tensor(std, device=self.device).view(1, 3, 1, 1)
-        preprocessing = {"input_size": self.input_size, "mean": list(mean), "std": list(std), "pooling": pooling}
+        preprocessing = {"input_size": self.input_size, "resize": self.resize, "mean": list(mean), "std": list(std),
+                         "pooling": pooling}
         weights = weights_sha256 or state_dict_sha256(self.model)
         self.fingerprint = hashlib.sha256(
             json.dumps({"weights": weights, "preprocessing": preprocessing}, sort_keys=True).encode()
         ).hexdigest()
 
     def preprocess(self, images: np.ndarray | torch.Tensor) -> torch.Tensor:
-        """uint8 ``(B, H, W, 3)`` -> normalised float ``(B, 3, S, S)`` on the encoder's device."""
+        """uint8 ``(B, H, W, 3)`` -> normalised float ``(B, 3, S, S)`` on the encoder's device.
+
+        Frames already ``S x S`` are only normalised. Others are resized to ``S`` -- or, with
+        ``resize`` set, resized to ``resize`` and centre-cropped to ``S``, as R3M's
+        ``Resize(256) + CenterCrop(224)`` does -- with antialiased bilinear interpolation.
+        """
         x = torch.as_tensor(np.asarray(images) if not isinstance(images, torch.Tensor) else images)
         if x.dtype != torch.uint8 or x.ndim != 4 or x.shape[-1] != 3:
             raise ValueError(f"images must be uint8 (B, H, W, 3), got {x.dtype} {tuple(x.shape)}")
         x = x.to(self.device).permute(0, 3, 1, 2).float().div_(255.0)
-        if x.shape[-2:] != (self.input_size, self.input_size):
-            x = F.interpolate(x, size=(self.input_size, self.input_size), mode="bilinear", antialias=True, align_corners=False)
+        s = self.input_size
+        if x.shape[-2:] != (s, s):
+            if self.resize:
+                x = resize_shorter(x, self.resize)
+                top, left = int(round((x.shape[-2] - s) / 2.0)), int(round((x.shape[-1] - s) / 2.0))  # CenterCrop
+                x = x[..., top : top + s, left : left + s]
+            else:
+                x = F.interpolate(x, size=(s, s), mode="bilinear", antialias=True, align_corners=False)
         return (x - self._mean) / self._std
 
     def encode(self, images, *, state=None) -> torch.Tensor:

@@ -181,9 +181,13 @@ def _cmd_envs(args) -> int:
 def _cmd_encoders(args) -> int:
     import encoders
 
-    print(f"{'name':20s} {'architecture':24s} {'weights':9s} source")
+    print(f"{'name':18s} {'architecture':27s} {'weights':11s} where / source")
     for e in encoders.available():
-        print(f"{e.name:20s} {e.architecture:24s} {'present' if e.weights_available else 'missing':9s} {e.source}")
+        state = "unsupported" if e.status != "ok" else "present" if e.weights_available else "missing"
+        where = e.weights_path or e.source
+        print(f"{e.name:18s} {e.architecture:27s} {state:11s} {where}")
+        if e.weights_path and not e.weights_available and e.status == "ok":
+            print(f"{'':58s} source: {e.source}")
     return 0
 
 

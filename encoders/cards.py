@@ -1,0 +1,99 @@
+"""Encoder cards: one small TOML file per encoder under ``encoders/zoo/``.
+
+A card names the network (``architecture`` + ``arch_kwargs``), the checkpoint ``format`` (see
+:mod:`encoders.formats`), preprocessing (``input_size``, optional ``resize`` before a centre crop,
+``mean``/``std``), ``pooling`` (``cls`` or ``mean`` for ViTs, ``avg`` for ResNets), where the weights
+come from (``source``, ``sha256`` when the publisher lists one) and which rows of the paper's tables
+(``../shared/paper/tables.json``) the encoder fills (``paper_rows = [[table, row], ...]``).
+
+Weights live at ``$H2R_HOME/weights/<weights_file>``; ``$H2R_WEIGHTS`` points elsewhere.
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from encoders.base import IMAGENET_MEAN, IMAGENET_STD
+from h2r_envs.errors import ConfigError
+
+ZOO_DIR = Path(__file__).parent / "zoo"
+STATUSES = ("ok", "unsupported")
+
+
+@dataclass(frozen=True)
+class Card:
+    """One encoder card (see the module docstring for the fields)."""
+
+    name: str
+    description: str
+    architecture: str
+    format: str
+    weights_file: str
+    source: str
+    input_size: int = 224
+    resize: int | None = None
+    mean: tuple[float, float, float] = IMAGENET_MEAN
+    std: tuple[float, float, float] = IMAGENET_STD
+    pooling: str = "cls"
+    convnet: str = "resnet"
+    arch_kwargs: dict[str, Any] = field(default_factory=dict)
+    sha256: str = ""
+    pretraining: str = ""
+    paper_rows: tuple[tuple[str, str], ...] = ()
+    status: str = "ok"
+    path: str = ""
+
+    @property
+    def weights_path(self) -> Path:
+        """Where the weights are expected."""
+        root = os.environ.get("H2R_WEIGHTS")
+        if root:
+            return Path(root) / self.weights_file
+        from h2r_eval.storage import h2r_home
+
+        return h2r_home() / "weights" / self.weights_file
+
+
+def load_card(path: str | Path) -> Card:
+    """Parse one card file.
+
+    Raises:
+        ConfigError: unreadable TOML, unknown or missing fields.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise ConfigError(f"card {path}: {err}") from None
+    known = set(Card.__dataclass_fields__) - {"path"}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ConfigError(f"card {path}: unknown fields {unknown}")
+    required = ("name", "description", "architecture", "format", "weights_file", "source")
+    missing = [k for k in required if k not in data]
+    if missing:
+        raise ConfigError(f"card {path}: missing fields {missing}")
+    for key in ("mean", "std"):
+        if key in data:
+            data[key] = tuple(float(v) for v in data[key])
+    data["paper_rows"] = tuple(tuple(r) for r in data.get("paper_rows", ()))
+    if data.get("status", "ok") not in STATUSES:
+        raise ConfigError(f"card {path}: status must be one of {STATUSES}")
+    return Card(path=str(path), **data)
+
+
+@lru_cache(maxsize=1)
+def zoo_cards() -> dict[str, Card]:
+    """Every card under ``encoders/zoo/``, by name."""
+    cards = {}
+    for p in sorted(ZOO_DIR.glob("*.toml")):
+        card = load_card(p)
+        if card.name != p.stem:
+            raise ConfigError(f"card {p}: name '{card.name}' must match the file name")
+        cards[card.name] = card
+    return cards
