@@ -17,10 +17,12 @@ $(STAMP): pyproject.toml requirements.lock
 
 setup: $(STAMP)
 
-# The main job on the embedded default: expert demos on the three CortexBench tasks, features from
-# the built-in encoders, BC, seeded evaluation, results/runs/*.json and results/LEADERBOARD.md.
+# The main job on the embedded default: build the sim-mae-tiny encoder once (MAE on expert-demo
+# frames), then expert demos on the three CortexBench tasks, features from sim-mae-tiny and the
+# random-init ViT-tiny, BC, seeded evaluation, results/runs/*.json and results/LEADERBOARD.md.
 demo: setup
-	$(BIN)/h2r-eval --encoder random-vit-tiny,oracle-state --suite cortexbench --policy bc --preset quick
+	$(BIN)/h2r-eval pretrain --preset sim-mae-tiny
+	$(BIN)/h2r-eval --encoder sim-mae-tiny,random-vit-tiny --suite cortexbench --policy bc --preset quick
 
 test: setup
 	$(BIN)/python -m pytest -q
@@ -29,7 +31,7 @@ test-all: setup
 	$(BIN)/python -m pytest -q -m "slow or not slow"
 
 bench: setup
-	cd bench && ../$(BIN)/python render.py && ../$(BIN)/python overhead.py
+	cd bench && ../$(BIN)/python render.py && ../$(BIN)/python overhead.py && ../$(BIN)/python features.py
 
 # Re-resolve the pinned stack into requirements.lock (hashes included).
 lock:

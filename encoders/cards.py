@@ -46,6 +46,7 @@ class Card:
     pretraining: str = ""
     paper_rows: tuple[tuple[str, str], ...] = ()
     status: str = "ok"
+    build_command: str = ""
     path: str = ""
 
     @property

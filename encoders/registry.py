@@ -102,15 +102,14 @@ def make_from_card(card: Card, checkpoint: str | Path | None = None, *, device=N
                           f"{card.description}")
     path = Path(checkpoint) if checkpoint is not None else card.weights_path
     if not path.is_file():
-        hint = f"; build it with `h2r-eval pretrain --preset {card.name}`" if card.format == "h2r" else ""
+        hint = f"; build it with `{card.build_command}`" if card.build_command else ""
         raise CheckpointError(
             f"weights for '{card.name}' not found at {path}: put the file there (or set $H2R_WEIGHTS, or pass "
             f"checkpoint=...){hint}; source: {card.source}"
         )
     digest = verify_sha256(path, card.sha256 or None, label=card.name)
     ckpt = read_checkpoint(path)
-    fmt = "timm" if card.format == "h2r" else card.format
-    state_dict = extract_state_dict(fmt, ckpt, convnet=card.convnet)
+    state_dict = extract_state_dict(card.format, ckpt, convnet=card.convnet)
     model, encoder_cls, dim = build_network(card.architecture, card.arch_kwargs)
     load_strict(model, state_dict, source=f"{path} ({card.format} layout)")
     return encoder_cls(card.name, model, input_size=card.input_size, dim=dim, mean=card.mean, std=card.std,

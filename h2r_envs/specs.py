@@ -43,43 +43,27 @@ class TaskSpec:
 
 _METAWORLD_CAMERAS = ("corner", "corner2", "corner3", "corner4", "topview", "gripperPOV", "behindGripper")
 
+
+def _cortexbench(task: str, metaworld_name: str, instruction: str) -> TaskSpec:
+    return TaskSpec(
+        env_id=f"h2r/CortexBench-{task}-v0",
+        suite="cortexbench",
+        task=task,
+        entry_point="h2r_envs.cortexbench.env:CortexBenchEnv",
+        kwargs={"metaworld_name": metaworld_name},
+        cameras=_METAWORLD_CAMERAS,
+        default_cameras=("corner2",),
+        max_episode_steps=500,
+        instruction=instruction,
+        tags=("sim", "metaworld", "benchmarking"),
+    )
+
+
 SPECS: tuple[TaskSpec, ...] = (
-    TaskSpec(
-        env_id="h2r/CortexBench-Assembly-v0",
-        suite="cortexbench",
-        task="Assembly",
-        entry_point="h2r_envs.cortexbench.env:CortexBenchEnv",
-        kwargs={"metaworld_name": "assembly-v3"},
-        cameras=_METAWORLD_CAMERAS,
-        default_cameras=("corner2",),
-        max_episode_steps=500,
-        instruction="put the ring onto the peg",
-        tags=("sim", "metaworld", "benchmarking"),
-    ),
-    TaskSpec(
-        env_id="h2r/CortexBench-ButtonPress-v0",
-        suite="cortexbench",
-        task="ButtonPress",
-        entry_point="h2r_envs.cortexbench.env:CortexBenchEnv",
-        kwargs={"metaworld_name": "button-press-topdown-v3"},
-        cameras=_METAWORLD_CAMERAS,
-        default_cameras=("corner2",),
-        max_episode_steps=500,
-        instruction="press the button down from the top",
-        tags=("sim", "metaworld", "benchmarking"),
-    ),
-    TaskSpec(
-        env_id="h2r/CortexBench-Hammer-v0",
-        suite="cortexbench",
-        task="Hammer",
-        entry_point="h2r_envs.cortexbench.env:CortexBenchEnv",
-        kwargs={"metaworld_name": "hammer-v3"},
-        cameras=_METAWORLD_CAMERAS,
-        default_cameras=("corner2",),
-        max_episode_steps=500,
-        instruction="hammer the nail into the wall",
-        tags=("sim", "metaworld", "benchmarking"),
-    ),
+    # CortexBench's MetaWorld task choice.
+    _cortexbench("Assembly", "assembly-v3", "put the ring onto the peg"),
+    _cortexbench("ButtonPress", "button-press-topdown-v3", "press the button down from the top"),
+    _cortexbench("Hammer", "hammer-v3", "hammer the nail into the wall"),
 )
 
 _BY_ID = {s.env_id: s for s in SPECS}

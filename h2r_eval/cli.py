@@ -101,6 +101,20 @@ def build_parser() -> argparse.ArgumentParser:
     envs.add_argument("--no-progress", action="store_true")
 
     sub.add_parser("encoders", help="list registered encoders and whether their weights are present")
+
+    pre = sub.add_parser("pretrain", help="MAE / R3M pre-training (or build the default sim-mae-tiny)")
+    pre.add_argument("--method", default="mae", help="mae | r3m (default: mae)")
+    pre.add_argument("--preset", default="smoke", help="paper | smoke | sim-mae-tiny (default: smoke)")
+    pre.add_argument("--data", help="frame folders / video files folder, or an h2r demo store")
+    pre.add_argument("--labels", help="labels file: SSv2's label JSON or {video_id: text}")
+    pre.add_argument("--arch", dest="architecture", help="encoder architecture, e.g. timm:vit_base_patch16_224")
+    pre.add_argument("--out", help="output folder (default: $H2R_HOME/pretrain/<method>-<preset>)")
+    pre.add_argument("--steps", type=_positive, help="optimiser steps (overrides the preset)")
+    pre.add_argument("--batch-size", type=_positive, help="batch size (overrides the preset)")
+    pre.add_argument("--lr", type=float, help="peak learning rate (overrides the preset)")
+    pre.add_argument("--image-size", type=_positive, help="training frame size (overrides the preset)")
+    pre.add_argument("--text-encoder", help="R3M: local Hugging Face model folder (default: hashed bag of words)")
+    pre.add_argument("--no-progress", action="store_true")
     return parser
 
 
@@ -178,6 +192,28 @@ def _cmd_envs(args) -> int:
     return 0
 
 
+def _cmd_pretrain(args) -> int:
+    from encoders.pretrain.run import SIM_MAE_TINY_MAX_RATIO, pretrain
+
+    report = pretrain(args.method, args.preset, data=args.data, labels=args.labels, out_dir=args.out,
+                      text_encoder=args.text_encoder, progress=not args.no_progress, architecture=args.architecture,
+                      steps=args.steps, batch_size=args.batch_size, lr=args.lr, image_size=args.image_size)
+    if report.get("cached"):
+        print(f"[h2r-eval] sim-mae-tiny already built: {report['weights']}")
+    else:
+        print(f"[h2r-eval] {report.get('steps')} steps, loss {report.get('loss_first'):.4f} -> "
+              f"{report.get('loss_last_mean'):.4f}; weights {report['weights']}")
+    if report.get("heldout_loss_init") is not None:
+        ratio = report["heldout_loss_final"] / report["heldout_loss_init"]
+        verdict = "PASS" if ratio < SIM_MAE_TINY_MAX_RATIO else "FAIL"
+        print(f"[h2r-eval] held-out reconstruction loss {report['heldout_loss_final']:.4f} vs "
+              f"{report['heldout_loss_init']:.4f} at random init: ratio {ratio:.3f} "
+              f"(target < {SIM_MAE_TINY_MAX_RATIO}): {verdict}")
+    if "card" in report:
+        print(f"[h2r-eval] card {report['card']}")
+    return 0
+
+
 def _cmd_encoders(args) -> int:
     import encoders
 
@@ -193,7 +229,7 @@ def _cmd_encoders(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    commands = {"run", "demos", "report", "envs", "encoders"}
+    commands = {"run", "demos", "report", "envs", "encoders", "pretrain"}
     if argv and argv[0] not in commands and argv[0] not in ("-h", "--help"):
         argv = ["run", *argv]
     args = build_parser().parse_args(argv)
@@ -219,6 +255,8 @@ def main(argv: list[str] | None = None) -> int:
             rc = 0
         elif args.command == "envs":
             rc = _cmd_envs(args)
+        elif args.command == "pretrain":
+            rc = _cmd_pretrain(args)
         else:
             rc = _cmd_encoders(args)
     except H2RError as err:
@@ -227,7 +265,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("h2r-eval: interrupted; rerun the same command to resume", file=sys.stderr)
         return 130
-    if args.command in ("run", "demos"):
+    except BrokenPipeError:  # output piped into `head` and the like
+        sys.stderr.close()
+        return 0
+    if args.command in ("run", "demos", "pretrain"):
         print(f"[h2r-eval] wall time {time.perf_counter() - t0:.1f} s")
     return rc
 
