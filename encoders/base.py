@@ -104,6 +104,8 @@ class TorchImageEncoder(Encoder):
         self.pooling = pooling
         self._mean = torch.tensor(mean, device=self.device).view(1, 3, 1, 1)
         self._std = torch.tensor(std, device=self.device).view(1, 3, 1, 1)
+        # uint8 frames that need no resizing are normalised in one pass: (x - 255 mean) / (255 std)
+        self._mean255, self._std255 = self._mean * 255.0, self._std * 255.0
         preprocessing = {"input_size": self.input_size, "resize": self.resize, "mean": list(mean), "std": list(std),
                          "pooling": pooling}
         weights = weights_sha256 or state_dict_sha256(self.model)
@@ -121,15 +123,17 @@ class TorchImageEncoder(Encoder):
         x = torch.as_tensor(np.asarray(images) if not isinstance(images, torch.Tensor) else images)
         if x.dtype != torch.uint8 or x.ndim != 4 or x.shape[-1] != 3:
             raise ValueError(f"images must be uint8 (B, H, W, 3), got {x.dtype} {tuple(x.shape)}")
-        x = x.to(self.device).permute(0, 3, 1, 2).float().div_(255.0)
         s = self.input_size
-        if x.shape[-2:] != (s, s):
-            if self.resize:
-                x = resize_shorter(x, self.resize)
-                top, left = int(round((x.shape[-2] - s) / 2.0)), int(round((x.shape[-1] - s) / 2.0))  # CenterCrop
-                x = x[..., top : top + s, left : left + s]
-            else:
-                x = F.interpolate(x, size=(s, s), mode="bilinear", antialias=True, align_corners=False)
+        x = x.to(self.device).permute(0, 3, 1, 2)
+        if x.shape[-2:] == (s, s):
+            return x.float().sub_(self._mean255).div_(self._std255)
+        x = x.float().div_(255.0)
+        if self.resize:
+            x = resize_shorter(x, self.resize)
+            top, left = int(round((x.shape[-2] - s) / 2.0)), int(round((x.shape[-1] - s) / 2.0))  # CenterCrop
+            x = x[..., top : top + s, left : left + s]
+        else:
+            x = F.interpolate(x, size=(s, s), mode="bilinear", antialias=True, align_corners=False)
         return (x - self._mean) / self._std
 
     def encode(self, images, *, state=None) -> torch.Tensor:

@@ -74,6 +74,20 @@ def sha256_registry_path() -> Path:
     return h2r_home() / "weights" / "sha256.json"
 
 
+def record_sha256(path: str | Path) -> str:
+    """Record the sha256 of a file this harness wrote itself (pre-training output), so later loads are
+    checked against it without a first-load warning."""
+    from h2r_eval.storage import atomic_write_json, file_sha256
+
+    path = Path(path)
+    digest = file_sha256(path)
+    registry = sha256_registry_path()
+    known = json.loads(registry.read_text()) if registry.exists() else {}
+    known[str(path.resolve())] = digest
+    atomic_write_json(registry, known)
+    return digest
+
+
 def verify_sha256(path: str | Path, expected: str | None, *, label: str) -> str:
     """Check ``path`` against the publisher's ``expected`` sha256, or against the first-load record.
 

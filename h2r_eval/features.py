@@ -73,4 +73,4 @@ def encode_frames(encoder: Encoder, frames: np.ndarray | None, states: np.ndarra
             chunks.append(encoder.tokens(imgs).numpy())
         else:
             chunks.append(encoder.encode(imgs, state=states[i : i + batch]).numpy())
-    return np.concatenate(chunks).astype(np.float32)
+    return np.concatenate(chunks).astype(np.float32, copy=False)

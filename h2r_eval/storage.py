@@ -17,7 +17,8 @@ def h2r_home() -> Path:
     return Path(os.environ.get("H2R_HOME") or Path.home() / ".cache" / "h2r")
 
 
-def _atomic(path: Path, write) -> None:
+def atomic_write(path: Path, write) -> None:
+    """Call ``write(file)`` on a temp file beside ``path``, then rename it over ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -31,22 +32,22 @@ def _atomic(path: Path, write) -> None:
 
 def atomic_write_json(path: Path, obj: Any) -> None:
     """Write ``obj`` as indented JSON to ``path`` atomically."""
-    _atomic(Path(path), lambda f: f.write((json.dumps(obj, indent=1, sort_keys=False) + "\n").encode()))
+    atomic_write(Path(path), lambda f: f.write((json.dumps(obj, indent=1, sort_keys=False) + "\n").encode()))
 
 
 def atomic_write_text(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` atomically."""
-    _atomic(Path(path), lambda f: f.write(text.encode()))
+    atomic_write(Path(path), lambda f: f.write(text.encode()))
 
 
 def atomic_save_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
     """``np.savez_compressed`` (lossless) to ``path`` atomically."""
-    _atomic(Path(path), lambda f: np.savez_compressed(f, **arrays))
+    atomic_write(Path(path), lambda f: np.savez_compressed(f, **arrays))
 
 
 def atomic_save_npy(path: Path, array: np.ndarray) -> None:
     """``np.save`` to ``path`` atomically."""
-    _atomic(Path(path), lambda f: np.save(f, array, allow_pickle=False))
+    atomic_write(Path(path), lambda f: np.save(f, array, allow_pickle=False))
 
 
 def file_sha256(path: Path) -> str:

@@ -6,6 +6,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+from encoders.checkpoints import record_sha256
 from encoders.pretrain.data import load_videos
 from encoders.pretrain.presets import PretrainPreset, get_pretrain_preset
 from encoders.pretrain.text import make_text_encoder
@@ -77,4 +78,5 @@ def build_sim_mae_tiny(preset: PretrainPreset, *, progress: bool = True, force: 
     tmp = card.weights_path.with_suffix(".tmp")
     shutil.copyfile(out / "encoder.safetensors", tmp)
     tmp.replace(card.weights_path)
+    record_sha256(card.weights_path)
     return {**report, "weights": str(card.weights_path)}

@@ -25,6 +25,7 @@ from tqdm.auto import tqdm
 
 from encoders.architectures import build_network
 from encoders.base import IMAGENET_MEAN, IMAGENET_STD
+from encoders.checkpoints import record_sha256
 from encoders.pretrain.data import Video
 from encoders.pretrain.presets import PretrainPreset
 from h2r_envs.errors import ConfigError
@@ -115,12 +116,12 @@ class Pretrainer:
         return self.out_dir / "train_state.pt"
 
     def _save_state(self) -> None:
-        from h2r_eval.storage import _atomic
+        from h2r_eval.storage import atomic_write
 
         state = {"model": self.model.state_dict(), "optimizer": self.opt.state_dict(), "step": self.step,
                  "losses": self.losses, "torch_rng": self.gen.get_state(),
                  "numpy_rng": json.dumps(self.rng.bit_generator.state), "report": json.dumps(self.report)}
-        _atomic(self.state_path, lambda f: torch.save(state, f))
+        atomic_write(self.state_path, lambda f: torch.save(state, f))
 
     def _load_state(self) -> bool:
         if not self.state_path.exists():
@@ -221,6 +222,7 @@ class Pretrainer:
         tmp = weights.with_suffix(".tmp")
         save_file({k: v.detach().contiguous() for k, v in self.encoder.state_dict().items()}, str(tmp))
         tmp.replace(weights)
+        record_sha256(weights)
         fmt = "timm" if self.preset.architecture.startswith("timm:") else "torchvision"
         pooling = "cls" if fmt == "timm" else "avg"
         kwargs = "".join(f"{k} = {json.dumps(v)}\n" for k, v in self.arch_kwargs.items())

@@ -48,3 +48,15 @@ def test_registry_errors():
     with pytest.raises(ConfigError, match="no checkpoint"):
         encoders.make("random-vit-tiny", checkpoint="/nonexistent.pth")
     assert {"random-vit-tiny", "random-vit-b16", "random-resnet18", "oracle-state"} <= set(encoders.names())
+
+
+def test_vit_pooling_choices():
+    from encoders.base import TimmViTEncoder
+
+    cls_enc = encoders.make("random-vit-tiny", input_size=32)
+    mean_enc = TimmViTEncoder("mean-pooled", cls_enc.model, input_size=32, dim=cls_enc.dim, pooling="mean")
+    imgs = np.random.default_rng(1).integers(0, 256, (2, 32, 32, 3), dtype=np.uint8)
+    tokens = cls_enc.tokens(imgs)
+    torch.testing.assert_close(mean_enc.encode(imgs), tokens.mean(dim=1))
+    assert not torch.allclose(cls_enc.encode(imgs), mean_enc.encode(imgs))
+    assert mean_enc.fingerprint != cls_enc.fingerprint, "pooling is part of the fingerprint"

@@ -37,7 +37,11 @@ def test_smoke_pretraining_learns_and_loads_back(method, demo_root, tmp_path, ca
     assert report["steps"] == 30
     first, last = report["loss_first"], report["loss_last_mean"]
     assert last < first, (first, last)
-    enc = encoders.make(str(out / "card.toml"))
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # our own output's sha256 was recorded when it was written
+        enc = encoders.make(str(out / "card.toml"))
     frames = DemoStore(demo_root).record("h2r/CortexBench-ButtonPress-v0", [0], cameras=("corner2",), image_size=32,
                                          progress=False)[0].episode(0).pixels["corner2"][:4]
     feats = enc.encode(frames)
