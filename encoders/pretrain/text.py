@@ -50,12 +50,16 @@ class DistilBertText:
     """A local Hugging Face encoder, mean-pooled like R3M's ``LangEncoder``."""
 
     def __init__(self, path: str):
+        from pathlib import Path
+
         from transformers import AutoModel, AutoTokenizer
 
+        if not Path(path).is_dir():
+            raise ConfigError(f"text encoder {path}: not a local Hugging Face model folder (no such directory)")
         try:
             self.tokenizer = AutoTokenizer.from_pretrained(path, local_files_only=True)
             self.model = AutoModel.from_pretrained(path, local_files_only=True).eval()
-        except OSError as err:
+        except (OSError, ValueError) as err:
             raise ConfigError(f"text encoder {path}: not a local Hugging Face model folder ({err})") from None
         self.name = f"hf:{path}"
         self.dim = self.model.config.hidden_size

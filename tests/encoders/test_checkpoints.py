@@ -286,3 +286,15 @@ def test_sha256_recorded_then_enforced(tmp_path, monkeypatch):
     pinned = _vit_card(tmp_path, "mae", sha256="0" * 64)
     with pytest.raises(CheckpointError, match="does not match the published"):
         encoders.make(str(pinned), checkpoint=path)
+
+
+@pytest.mark.parametrize("layout,card", [("mae-encoder", "mae-ssv2"), ("mvp", "mvp-vit-b"), ("vc1", "vc1-vit-b")])
+def test_vit_b_layouts_load_into_their_cards(tmp_path, layout, card):
+    dims = {"D": 768, "L": 12, "P": 16, "N": 196, "Dd": 512, "Ld": 8}
+    path, encoder_sd = _mae_file(tmp_path, layout, dims, torch.Generator().manual_seed(11))
+    enc = encoders.make(card, checkpoint=path)
+    ref = _timm_reference(dims, 12, 224, encoder_sd)
+    imgs = _images(1, 224)
+    with torch.inference_mode():
+        expected = ref.forward_features(_imagenet(imgs))[:, 0]
+    torch.testing.assert_close(enc.encode(imgs), expected, rtol=1e-4, atol=1e-4)

@@ -112,3 +112,25 @@ def test_pretrain_errors():
 
     with pytest.raises(UnknownNameError, match="did you mean 'smoke'"):
         pretrain("mae", "smok")
+
+
+def test_r3m_with_a_local_huggingface_text_encoder(demo_root, tmp_path):
+    from transformers import DistilBertConfig, DistilBertModel, DistilBertTokenizer
+
+    from encoders.pretrain.text import make_text_encoder
+
+    folder = tmp_path / "tiny-distilbert"
+    folder.mkdir()
+    vocab = ["[PAD]", "[UNK]", "[CLS]", "[SEP]", "[MASK]", "press", "the", "button", "down", "from", "top"]
+    (folder / "vocab.txt").write_text("\n".join(vocab) + "\n")
+    DistilBertTokenizer(str(folder / "vocab.txt")).save_pretrained(folder)
+    cfg = DistilBertConfig(vocab_size=len(vocab), dim=32, n_layers=1, n_heads=2, hidden_dim=64, max_position_embeddings=32)
+    DistilBertModel(cfg).save_pretrained(folder)
+    text = make_text_encoder(str(folder))
+    emb = text(["press the button", "press the button down from the top"])
+    assert emb.shape == (2, 32) and not torch.allclose(emb[0], emb[1])
+    report = pretrain("r3m", "smoke", data=str(demo_root), out_dir=tmp_path / "out", text_encoder=str(folder),
+                      progress=False, steps=5)
+    assert report["text_encoder"] == f"hf:{folder}" and report["steps"] == 5
+    with pytest.raises(ConfigError, match="not a local Hugging Face model folder"):
+        make_text_encoder(str(tmp_path / "nothing-here"))
