@@ -231,6 +231,10 @@ class H2REnv(gym.Env):
     def privileged_state(self) -> np.ndarray:
         """The full task state (robot + objects + goal), float32 ``(d,)``, as ``obs_mode="state"``."""
 
+    def _apply_lighting(self, mode: str, rng: np.random.Generator) -> None:
+        """Set the lights for a non-default mode; MuJoCo suites keep a :class:`SceneLighting` here."""
+        self._scene_lighting.apply(mode, rng)
+
     def agent_pos(self) -> np.ndarray:
         """Proprioception of the current step, float32 ``(n,)`` (also available in state mode)."""
         return self._agent_pos()
@@ -240,7 +244,7 @@ class H2REnv(gym.Env):
         super().reset(seed=seed)
         self._sim_reset()
         if self.lighting != "default":
-            self._scene_lighting.apply(self.lighting, self.np_random)
+            self._apply_lighting(self.lighting, self.np_random)
         return self._observation(), self._complete_info(self._sim_evaluate())
 
     def step(self, action):

@@ -64,6 +64,18 @@ SPECS: tuple[TaskSpec, ...] = (
     _cortexbench("Assembly", "assembly-v3", "put the ring onto the peg"),
     _cortexbench("ButtonPress", "button-press-topdown-v3", "press the button down from the top"),
     _cortexbench("Hammer", "hammer-v3", "hammer the nail into the wall"),
+    TaskSpec(
+        env_id="h2r/PushT-PushT-v0",
+        suite="pusht",
+        task="PushT",
+        entry_point="h2r_envs.pusht.env:PushTEnv",
+        kwargs={},
+        cameras=("top",),
+        default_cameras=("top",),
+        max_episode_steps=300,
+        instruction="push the T-shaped block onto the T-shaped target",
+        tags=("sim", "pymunk", "benchmarking"),
+    ),
 )
 
 _BY_ID = {s.env_id: s for s in SPECS}

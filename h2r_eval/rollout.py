@@ -58,7 +58,7 @@ def evaluate(
 
     Returns:
         Per-episode records ``{seed, success, length, physics_error, subgoals, return,
-        first_success_step}`` in seed order, the time breakdown and the number of frames encoded.
+        first_success_step}`` (plus ``max_coverage`` where the env reports ``coverage``) in seed order, the time breakdown and the number of frames encoded.
     """
     obs_mode = "pixels" if encoder.needs_pixels else "state"
     kwargs: dict[str, Any] = {"image_size": image_size, "lighting": lighting, "obs_mode": obs_mode}
@@ -118,6 +118,8 @@ def evaluate(
                         rec["subgoals"][k] = rec["subgoals"].get(k, False) or bool(v)
                     if info["physics_warnings"] > 0:
                         rec["physics_error"] = True
+                    if "coverage" in info:  # PushT: DP's score is the mean of the per-episode maximum
+                        rec["max_coverage"] = max(rec.get("max_coverage", 0.0), float(info["coverage"]))
                     if info["is_success"] and rec["first_success_step"] is None:
                         rec["first_success_step"] = rec["length"]
                     done = term or trunc or (end_on_success and info["is_success"]) or rec["physics_error"]

@@ -24,4 +24,8 @@ def make(env_id: str) -> Expert:
         from h2r_envs.experts.metaworld import MetaWorldExpert
 
         return MetaWorldExpert(spec.kwargs["metaworld_name"])
+    if spec.suite == "pusht":
+        from h2r_envs.experts.pusht import PushTExpert
+
+        return PushTExpert(max_steps=spec.max_episode_steps)
     raise NotImplementedError(f"no expert for suite {spec.suite}")  # unreachable: every suite has one

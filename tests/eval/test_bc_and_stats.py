@@ -51,3 +51,13 @@ def test_wilson_interval(k, n, expected):
 def test_wilson_rejects_bad_counts():
     with pytest.raises(ValueError):
         wilson_interval(3, 2)
+
+
+def test_pusht_score_is_the_mean_of_max_coverage():
+    from h2r_eval.report import markdown_table, pusht_score
+
+    run = {"config": {"encoder": "e", "policy": "bc", "preset": "smoke", "tasks": ["h2r/PushT-PushT-v0"]},
+           "results": {"h2r/PushT-PushT-v0": {"0": {"episodes": [
+               {"success": True, "max_coverage": 0.97}, {"success": False, "max_coverage": 0.41}]}}}}
+    assert pusht_score(run, "h2r/PushT-PushT-v0") == pytest.approx(0.69)
+    assert "50.0 [9.5, 90.5]; score 0.690" in markdown_table([run])
