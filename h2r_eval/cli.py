@@ -187,7 +187,8 @@ def _cmd_envs(args) -> int:
         stats = measure_expert(spec.env_id, args.episodes, progress=not args.no_progress)
         cams = list(spec.default_cameras) + [c for c in spec.cameras if c not in spec.default_cameras]
         print(f"{spec.env_id:34s} {','.join(cams):44s} {stats['successes']}/{stats['episodes']} "
-              f"({100 * stats['rate']:.0f}%), mean length {stats['mean_length']:.0f}, {stats['ms_per_step']:.2f} ms/step",
+              f"({100 * stats['rate']:.0f}%), mean length {stats['mean_length']:.0f}, {stats['ms_per_step']:.2f} ms/step, "
+              f"{stats['s_per_episode']:.2f} s/episode",
               flush=True)
     return 0
 

@@ -13,7 +13,7 @@ def measure_expert(env_id: str, episodes: int = 20, *, progress: bool = True) ->
     """Run the task's expert on seeds ``0 .. episodes-1`` in state mode (no rendering).
 
     Returns:
-        ``{"successes", "episodes", "rate", "mean_length", "ms_per_step"}``.
+        ``{"successes", "episodes", "rate", "mean_length", "ms_per_step", "s_per_episode"}``.
     """
     from h2r_envs import experts
 
@@ -37,4 +37,5 @@ def measure_expert(env_id: str, episodes: int = 20, *, progress: bool = True) ->
         env.close()
     elapsed = time.perf_counter() - t0
     return {"successes": wins, "episodes": episodes, "rate": wins / episodes,
-            "mean_length": float(np.mean(lengths)), "ms_per_step": 1e3 * elapsed / max(steps, 1)}
+            "mean_length": float(np.mean(lengths)), "ms_per_step": 1e3 * elapsed / max(steps, 1),
+            "s_per_episode": elapsed / episodes}
