@@ -74,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="demos -> features -> policy -> evaluation -> results (the default)")
     run.add_argument("--encoder", required=True, type=_csv_list, help="encoder name(s), comma-separated")
-    run.add_argument("--policy", default="bc", help="policy: bc (default: bc)")
+    run.add_argument("--policy", default="bc", help="policy: bc | dp | act (default: bc)")
     run.add_argument("--seeds", type=_seeds, help="training seeds, e.g. 0,1,2 (default: the preset's)")
     run.add_argument("--checkpoint", help="weights file for the encoder")
     run.add_argument("--lighting", default="default", help="evaluation lighting: default | disturbed | randomized")

@@ -120,11 +120,18 @@ def run(request: RunRequest) -> RunRecord:
         record.time(demos_s=t1 - t0, features_s=t2 - t1)
         for seed in todo:
             t3 = time.perf_counter()
-            policy, losses = train_bc(episodes, bc_config, seed=seed, progress=request.progress,
-                                      desc=f"train {spec.task} seed {seed}")
+            desc = f"train {request.policy} {spec.task} seed {seed}"
+            if request.policy == "bc":
+                policy, losses = train_bc(episodes, bc_config, seed=seed, progress=request.progress, desc=desc)
+                actor = BCActor(policy, bc_config.history_window)
+            else:
+                from h2r_eval.policies.chunked import ChunkedConfig, train_chunked
+
+                actor, losses = train_chunked(episodes, ChunkedConfig(request.policy, epochs=preset.chunked_epochs),
+                                              seed=seed, progress=request.progress, desc=desc)
             t4 = time.perf_counter()
             outcomes, timings, eval_frames = evaluate(
-                env_id, encoder, BCActor(policy, bc_config.history_window), config["eval_seeds"],
+                env_id, encoder, actor, config["eval_seeds"],
                 cameras=cameras, image_size=preset.image_size, lighting=request.lighting,
                 max_episode_steps=preset.max_episode_steps, end_on_success=request.end_on_success,
                 n_envs=preset.n_envs, progress=request.progress, desc=f"eval {spec.task} seed {seed}",

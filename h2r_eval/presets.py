@@ -31,6 +31,8 @@ class Preset:
     """Training seeds used when ``--seeds`` is not given."""
     n_envs: int
     """Evaluation envs run in lockstep."""
+    chunked_epochs: int = 20
+    """Diffusion Policy / ACT epochs (on frozen features)."""
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -39,12 +41,13 @@ class Preset:
 PRESETS: dict[str, Preset] = {
     # CortexBench protocol: 25 demos, BC 100 epochs, batch 256, 25 evaluation rollouts, 500 steps.
     "paper": Preset("paper", n_demos=25, image_size=224, encoder_input_size=None, epochs=100, batch_size=256,
-                    n_eval_episodes=25, max_episode_steps=None, train_seeds=(0, 1, 2), n_envs=8),
+                    n_eval_episodes=25, max_episode_steps=None, train_seeds=(0, 1, 2), n_envs=8,
+                    chunked_epochs=200),
     # Sized for a 2-core CPU: smaller frames and encoder input, fewer demos and rollouts.
     "quick": Preset("quick", n_demos=15, image_size=112, encoder_input_size=112, epochs=100, batch_size=256,
                     n_eval_episodes=12, max_episode_steps=None, train_seeds=(0,), n_envs=12),
     "smoke": Preset("smoke", n_demos=2, image_size=64, encoder_input_size=64, epochs=2, batch_size=64,
-                    n_eval_episodes=2, max_episode_steps=15, train_seeds=(0,), n_envs=2),
+                    n_eval_episodes=2, max_episode_steps=15, train_seeds=(0,), n_envs=2, chunked_epochs=1),
 }
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from h2r_envs.errors import UnknownNameError
 
-POLICIES = {"bc": "h2r_eval.policies.bc"}
+POLICIES = {"bc": "h2r_eval.policies.bc", "dp": "h2r_eval.policies.chunked", "act": "h2r_eval.policies.chunked"}
 
 
 def check_policy(name: str) -> str:
