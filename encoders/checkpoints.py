@@ -74,17 +74,26 @@ def sha256_registry_path() -> Path:
     return h2r_home() / "weights" / "sha256.json"
 
 
+def _read_registry() -> dict[str, str]:
+    registry = sha256_registry_path()
+    return json.loads(registry.read_text()) if registry.exists() else {}
+
+
+def _record(path: Path, digest: str, known: dict[str, str]) -> None:
+    from h2r_eval.storage import atomic_write_json
+
+    known[str(path.resolve())] = digest
+    atomic_write_json(sha256_registry_path(), known)
+
+
 def record_sha256(path: str | Path) -> str:
     """Record the sha256 of a file this harness wrote itself (pre-training output), so later loads are
     checked against it without a first-load warning."""
-    from h2r_eval.storage import atomic_write_json, file_sha256
+    from h2r_eval.storage import file_sha256
 
     path = Path(path)
     digest = file_sha256(path)
-    registry = sha256_registry_path()
-    known = json.loads(registry.read_text()) if registry.exists() else {}
-    known[str(path.resolve())] = digest
-    atomic_write_json(registry, known)
+    _record(path, digest, _read_registry())
     return digest
 
 
@@ -94,7 +103,7 @@ def verify_sha256(path: str | Path, expected: str | None, *, label: str) -> str:
     Returns:
         The file's sha256.
     """
-    from h2r_eval.storage import atomic_write_json, file_sha256
+    from h2r_eval.storage import file_sha256
 
     path = Path(path)
     digest = file_sha256(path)
@@ -102,16 +111,14 @@ def verify_sha256(path: str | Path, expected: str | None, *, label: str) -> str:
         if digest != expected.lower():
             raise CheckpointError(f"{path}: sha256 {digest} does not match the published {expected} for {label}")
         return digest
-    registry = sha256_registry_path()
-    known = json.loads(registry.read_text()) if registry.exists() else {}
+    known = _read_registry()
     key = str(path.resolve())
     if key in known and known[key] != digest:
         raise CheckpointError(f"{path}: sha256 {digest} differs from the {known[key]} recorded at its first load")
     if key not in known:
-        warnings.warn(f"{label}: no published sha256; recorded {digest[:16]}... for {path} in {registry}",
-                      stacklevel=3)
-        known[key] = digest
-        atomic_write_json(registry, known)
+        warnings.warn(f"{label}: no published sha256; recorded {digest[:16]}... for {path} in "
+                      f"{sha256_registry_path()}", stacklevel=3)
+        _record(path, digest, known)
     return digest
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 from typing import Any
 
@@ -49,7 +48,7 @@ def build_sim_mae_tiny(preset: PretrainPreset, *, progress: bool = True, force: 
 
     from encoders.cards import zoo_cards
     from h2r_eval.data import DemoStore
-    from h2r_eval.storage import h2r_home
+    from h2r_eval.storage import atomic_write, h2r_home
     from h2r_envs.specs import suite_specs
 
     card = zoo_cards()["sim-mae-tiny"]
@@ -74,9 +73,6 @@ def build_sim_mae_tiny(preset: PretrainPreset, *, progress: bool = True, force: 
     report["target_ratio"] = SIM_MAE_TINY_MAX_RATIO
     trainer.report = report
     trainer.write_outputs("sim-mae-tiny")
-    card.weights_path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = card.weights_path.with_suffix(".tmp")
-    shutil.copyfile(out / "encoder.safetensors", tmp)
-    tmp.replace(card.weights_path)
+    atomic_write(card.weights_path, lambda f: f.write((out / "encoder.safetensors").read_bytes()))
     record_sha256(card.weights_path)
     return {**report, "weights": str(card.weights_path)}

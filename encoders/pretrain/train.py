@@ -214,14 +214,13 @@ class Pretrainer:
 
     def write_outputs(self, name: str) -> Path:
         """``encoder.safetensors``, ``card.toml`` and ``report.json`` in ``out_dir``; returns the card path."""
-        from safetensors.torch import save_file
+        from safetensors.torch import save
 
-        from h2r_eval.storage import atomic_write_json, atomic_write_text
+        from h2r_eval.storage import atomic_write, atomic_write_json, atomic_write_text
 
         weights = self.out_dir / "encoder.safetensors"
-        tmp = weights.with_suffix(".tmp")
-        save_file({k: v.detach().contiguous() for k, v in self.encoder.state_dict().items()}, str(tmp))
-        tmp.replace(weights)
+        tensors = {k: v.detach().contiguous() for k, v in self.encoder.state_dict().items()}
+        atomic_write(weights, lambda f: f.write(save(tensors)))
         record_sha256(weights)
         fmt = "timm" if self.preset.architecture.startswith("timm:") else "torchvision"
         pooling = "cls" if fmt == "timm" else "avg"
