@@ -127,12 +127,20 @@ class TorchImageEncoder(Encoder):
         x = x.to(self.device).permute(0, 3, 1, 2)
         if x.shape[-2:] == (s, s):
             return x.float().sub_(self._mean255).div_(self._std255)
-        x = x.float().div_(255.0)
+        return self.preprocess_float(x.float().div_(255.0))
+
+    def preprocess_float(self, x: torch.Tensor) -> torch.Tensor:
+        """Float ``(B, 3, H, W)`` in ``[0, 1]`` (lerobot's image layout) -> normalised ``(B, 3, S, S)``.
+
+        Differentiable, so a policy that fine-tunes the encoder (``--mode finetune``) uses it inside
+        its forward pass; :meth:`preprocess` calls it for uint8 frames that need resizing.
+        """
+        s = self.input_size
         if self.resize:
             x = resize_shorter(x, self.resize)
             top, left = int(round((x.shape[-2] - s) / 2.0)), int(round((x.shape[-1] - s) / 2.0))  # CenterCrop
             x = x[..., top : top + s, left : left + s]
-        else:
+        elif x.shape[-2:] != (s, s):
             x = F.interpolate(x, size=(s, s), mode="bilinear", antialias=True, align_corners=False)
         return (x - self._mean) / self._std
 

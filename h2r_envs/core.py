@@ -235,6 +235,15 @@ class H2REnv(gym.Env):
         """Set the lights for a non-default mode; MuJoCo suites keep a :class:`SceneLighting` here."""
         self._scene_lighting.apply(mode, rng)
 
+    #: When true, ``reset``/``step`` return ``pixels`` as an empty dict and nothing is rendered until
+    #: :meth:`render_pixels` is called. The evaluation runner sets it, so chunked policies, which read
+    #: an observation only when they plan a new chunk, cost a render only then.
+    defer_pixels: bool = False
+
+    def render_pixels(self) -> dict[str, np.ndarray]:
+        """The frames of every configured camera for the current state, as ``obs["pixels"]`` holds them."""
+        return {c: self._render_camera(c) for c in self.cameras}
+
     def agent_pos(self) -> np.ndarray:
         """Proprioception of the current step, float32 ``(n,)`` (also available in state mode)."""
         return self._agent_pos()
@@ -266,10 +275,7 @@ class H2REnv(gym.Env):
     def _observation(self):
         if self.obs_mode == "state":
             return self.privileged_state()
-        return {
-            "pixels": {c: self._render_camera(c) for c in self.cameras},
-            "agent_pos": self._agent_pos(),
-        }
+        return {"pixels": {} if self.defer_pixels else self.render_pixels(), "agent_pos": self._agent_pos()}
 
     def _complete_info(self, info: dict[str, Any]) -> dict[str, Any]:
         info["task"] = self.instruction

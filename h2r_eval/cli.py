@@ -1,6 +1,7 @@
 """``h2r-eval``: the command line of the harness.
 
     h2r-eval --encoder E[,E2,...] --suite S --policy P [--tasks T ...] [--seeds 0,1,2] [--preset quick]
+             [--mode frozen|finetune] [--inputs pooled|tokens] [--temporal-ensemble C] [--save-policies DIR]
     h2r-eval demos record --suite S [--tasks T ...] [--n N] [--preset P]
     h2r-eval demos export --suite S --tasks T [--n N] --to DIR
     h2r-eval report
@@ -80,6 +81,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--lighting", default="default", help="evaluation lighting: default | disturbed | randomized")
     run.add_argument("--no-end-on-success", action="store_true", help="run episodes to the step limit")
     run.add_argument("--results", type=Path, default=Path("results"), help="results directory (default: results)")
+    run.add_argument("--mode", default="frozen",
+                     help="dp/act: frozen (cached encoder outputs, default) | finetune (encoder trained inside the policy)")
+    run.add_argument("--inputs", default="pooled", help="act, frozen: pooled vectors (default) | tokens (spatial tokens)")
+    run.add_argument("--temporal-ensemble", type=float, metavar="COEFF",
+                     help="act: temporal ensembling with this coefficient (ACT used 0.01); default: whole chunks")
+    run.add_argument("--save-policies", type=Path, metavar="DIR",
+                     help="dp/act: save each trained policy under DIR/<run id>/<task>-seed<k> (lerobot format + card)")
     _add_common(run, suite_required=True)
 
     demos = sub.add_parser("demos", help="the demo store")
@@ -129,7 +137,8 @@ def _cmd_run(args) -> int:
                    train_seeds=tuple(args.seeds) if args.seeds else None,
                    cameras=tuple(args.cameras) if args.cameras else None, lighting=args.lighting,
                    end_on_success=not args.no_end_on_success, checkpoint=args.checkpoint,
-                   results_dir=args.results, progress=not args.no_progress)
+                   mode=args.mode, inputs=args.inputs, temporal_ensemble=args.temporal_ensemble,
+                   save_policies=args.save_policies, results_dir=args.results, progress=not args.no_progress)
         for e in args.encoder
     ]
     for r in requests:  # every name is checked before any work starts
@@ -139,7 +148,9 @@ def _cmd_run(args) -> int:
         print(f"[h2r-eval] {r.encoder} on {r.suite} with {r.policy}, preset {preset.name}", flush=True)
         rec = run(r)
         c = rec.data["counters"]
-        print(f"[h2r-eval] wrote {rec.path} (expert_steps={c['expert_steps']}, frames_encoded={c['frames_encoded']})")
+        wall = rec.data["timings"].get("total_s", 0.0)
+        print(f"[h2r-eval] wrote {rec.path} (expert_steps={c['expert_steps']}, frames_encoded={c['frames_encoded']}, "
+              f"wall time {wall:.1f} s)")
         records.append(rec.data)
     print()
     print(markdown_table(records))

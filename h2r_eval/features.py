@@ -51,14 +51,25 @@ class FeatureCache:
 
     def demo_features(self, encoder: Encoder, demo_set: DemoSet, cameras: tuple[str, ...], seeds: list[int],
                       *, output: str = "pooled", progress: bool = True) -> list[dict[str, np.ndarray]]:
-        """Per episode: ``{"features": (T, C*D) camera-concatenated, "agent_pos", "actions"}``."""
+        """Per episode ``{"agent_pos", "actions"}`` plus the encoder's outputs.
+
+        ``output="pooled"``: ``"features"`` ``(T, C*D)``, the cameras concatenated. ``output="tokens"``:
+        ``"tokens"`` ``{camera: (T, N, D)}``.
+        """
         image_size = demo_set.meta["image_size"]
         views = cameras if encoder.needs_pixels else ("state",)
+        if output == "tokens" and not encoder.needs_pixels:
+            raise ValueError(f"{encoder.name} has no spatial tokens")
         out = []
         for seed in tqdm(seeds, desc=f"features {encoder.name}", unit="ep", disable=not progress, leave=False):
             ep = demo_set.episode(seed)
-            per_cam = [self.episode_features(encoder, ep, cam, image_size, output) for cam in views]
-            out.append({"features": np.concatenate(per_cam, axis=-1), "agent_pos": ep.agent_pos, "actions": ep.actions})
+            per_cam = {cam: self.episode_features(encoder, ep, cam, image_size, output) for cam in views}
+            item = {"agent_pos": ep.agent_pos, "actions": ep.actions}
+            if output == "tokens":
+                item["tokens"] = per_cam
+            else:
+                item["features"] = np.concatenate(list(per_cam.values()), axis=-1)
+            out.append(item)
         return out
 
 

@@ -34,6 +34,10 @@ class RunRequest:
     lighting: str = "default"
     end_on_success: bool = True
     checkpoint: str | None = None
+    mode: str = "frozen"
+    inputs: str = "pooled"
+    temporal_ensemble: float | None = None
+    save_policies: Path | None = None
     results_dir: Path = RESULTS_DIR
     demo_store: DemoStore = field(default_factory=DemoStore)
     feature_cache: FeatureCache = field(default_factory=FeatureCache)
@@ -58,6 +62,18 @@ class RunRequest:
         seeds = self.seeds()
         if not seeds or any(s < 0 for s in seeds):
             raise ConfigError(f"training seeds must be non-negative integers, got {list(seeds)}")
+        if self.policy == "bc":
+            if (self.mode, self.inputs, self.temporal_ensemble) != ("frozen", "pooled", None):
+                raise ConfigError("--mode, --inputs and --temporal-ensemble apply to --policy dp | act, not bc")
+        else:
+            self.chunked_config()
+
+    def chunked_config(self):
+        """The DP / ACT settings of this run (validated)."""
+        from h2r_eval.policies.chunked import ChunkedConfig
+
+        return ChunkedConfig(self.policy, epochs=self.preset.chunked_epochs, mode=self.mode, inputs=self.inputs,
+                             act_temporal_ensemble=self.temporal_ensemble).validate()
 
     def seeds(self) -> tuple[int, ...]:
         return tuple(self.train_seeds) if self.train_seeds else self.preset.train_seeds
@@ -92,6 +108,14 @@ def run(request: RunRequest) -> RunRecord:
         "checkpoint_rule": "final",
         "augmentation": "none",
     }
+    chunked = None
+    if request.policy != "bc":
+        from dataclasses import asdict
+
+        chunked = request.chunked_config()
+        config["policy_settings"] = asdict(chunked)
+        if chunked.mode == "finetune" and not encoder.needs_pixels:
+            raise ConfigError(f"{request.encoder} reads no pixels and cannot be fine-tuned")
     record = RunRecord(config, request.results_dir)
     record.data["fingerprints"].update(
         packages=package_versions(), assets={request.suite: asset_hash(request.suite)}, encoder=encoder.describe()
@@ -114,7 +138,13 @@ def run(request: RunRequest) -> RunRecord:
         record.data["fingerprints"].setdefault("demos", {})[env_id] = demos.fingerprint
         t1 = time.perf_counter()
         before = request.feature_cache.frames_encoded
-        episodes = request.feature_cache.demo_features(encoder, demos, cameras, good, progress=request.progress)
+        if chunked is not None and chunked.mode == "finetune":  # the encoder runs inside the policy
+            episodes = [{"pixels": {c: ep.pixels[c] for c in cameras}, "agent_pos": ep.agent_pos,
+                         "actions": ep.actions} for ep in map(demos.episode, good)]
+        else:
+            output = "tokens" if chunked is not None and chunked.inputs == "tokens" else "pooled"
+            episodes = request.feature_cache.demo_features(encoder, demos, cameras, good, output=output,
+                                                           progress=request.progress)
         record.count(frames_encoded=request.feature_cache.frames_encoded - before)
         t2 = time.perf_counter()
         record.time(demos_s=t1 - t0, features_s=t2 - t1)
@@ -125,10 +155,12 @@ def run(request: RunRequest) -> RunRecord:
                 policy, losses = train_bc(episodes, bc_config, seed=seed, progress=request.progress, desc=desc)
                 actor = BCActor(policy, bc_config.history_window)
             else:
-                from h2r_eval.policies.chunked import ChunkedConfig, train_chunked
+                from h2r_eval.policies.chunked import train_chunked
 
-                actor, losses = train_chunked(episodes, ChunkedConfig(request.policy, epochs=preset.chunked_epochs),
-                                              seed=seed, progress=request.progress, desc=desc)
+                actor, losses = train_chunked(episodes, chunked, seed=seed, encoder=encoder, cameras=cameras,
+                                              progress=request.progress, desc=desc)
+                if request.save_policies is not None:
+                    actor.save(Path(request.save_policies) / record.id / f"{spec.task}-seed{seed}")
             t4 = time.perf_counter()
             outcomes, timings, eval_frames = evaluate(
                 env_id, encoder, actor, config["eval_seeds"],

@@ -3,8 +3,11 @@
 Evaluation seeds are ``100000 + i`` (``EVAL_SEED_BASE``), the same for every encoder, so two encoders
 are compared episode by episode. Success is ``info["is_success"]`` true at any step; an episode ends
 on success unless ``end_on_success=False``. An episode with a MuJoCo warning is marked
-``physics_error`` and counted as a failure. Observations are rendered and encoded for all active envs
-in one encoder call per step.
+``physics_error`` and counted as a failure.
+
+Frames are rendered only when the policy reads them (``actor.needs_observation()``; always for BC,
+at chunk boundaries for DP / ACT) and encoded for all active envs in one encoder call per camera.
+``lazy=False`` renders and encodes every step instead (the actions are the same; a test checks it).
 """
 
 from __future__ import annotations
@@ -32,11 +35,12 @@ class RolloutTimings:
     """Seconds spent per part of the evaluation loop."""
 
     sim: float = 0.0
+    render: float = 0.0
     encode: float = 0.0
     policy: float = 0.0
 
     def as_dict(self) -> dict[str, float]:
-        return {"sim_s": round(self.sim, 3), "encode_s": round(self.encode, 3), "policy_s": round(self.policy, 3)}
+        return {f"{k}_s": round(getattr(self, k), 3) for k in ("sim", "render", "encode", "policy")}
 
 
 def evaluate(
@@ -53,8 +57,14 @@ def evaluate(
     n_envs: int = 8,
     progress: bool = True,
     desc: str = "eval",
+    lazy: bool = True,
 ) -> tuple[list[dict[str, Any]], RolloutTimings, int]:
-    """Evaluate ``actor`` (``reset(n)``, ``act(slots, embeddings, agent_pos)``) on ``seeds``.
+    """Evaluate ``actor`` on ``seeds``.
+
+    The actor has ``reset(n)`` and ``act(slots, obs, agent_pos)``, and optionally ``inputs``
+    (``features`` -- pooled embeddings ``(B, C*D)``, the default; ``tokens`` -- ``{camera: (B, N, D)}``;
+    ``pixels`` -- ``{camera: uint8 (B, S, S, 3)}``) and ``needs_observation()`` (``obs`` is ``None``
+    on steps it returns false).
 
     Returns:
         Per-episode records ``{seed, success, length, physics_error, subgoals, return,
@@ -68,6 +78,10 @@ def evaluate(
         kwargs["max_episode_steps"] = max_episode_steps
     n_envs = max(1, min(n_envs, len(seeds)))
     envs = [gym.make(env_id, **kwargs) for _ in range(n_envs)]
+    for env in envs:
+        env.unwrapped.defer_pixels = True
+    inputs = getattr(actor, "inputs", "features")
+    needs_observation = getattr(actor, "needs_observation", None) if lazy else None
     timings = RolloutTimings()
     records: dict[int, dict[str, Any]] = {}
     frames_encoded = 0
@@ -77,7 +91,8 @@ def evaluate(
             wave = seeds[start : start + n_envs]
             actor.reset(len(wave))
             t0 = time.perf_counter()
-            obs = [envs[i].reset(seed=s)[0] for i, s in enumerate(wave)]
+            for i, s in enumerate(wave):
+                envs[i].reset(seed=s)
             timings.sim += time.perf_counter() - t0
             state = [
                 {"seed": s, "success": False, "length": 0, "physics_error": False, "subgoals": {},
@@ -90,27 +105,35 @@ def evaluate(
                 step += 1
                 if step % 25 == 0:
                     bar.set_postfix(step=step, active=len(active), refresh=True)
-                t0 = time.perf_counter()
                 bases = [envs[i].unwrapped for i in active]
                 proprio = np.stack([b.agent_pos() for b in bases])
-                priv = np.stack([b.privileged_state() for b in bases])
-                if encoder.needs_pixels:
-                    emb = np.concatenate(
-                        [encoder.encode(np.stack([obs[i]["pixels"][c] for i in active])).numpy() for c in cameras],
-                        axis=1,
-                    )
-                    frames_encoded += len(active) * len(cameras)
-                else:
-                    emb = encoder.encode(None, state=priv).numpy()
+                x = None
+                t0 = time.perf_counter()
+                if needs_observation is None or needs_observation():
+                    if encoder.needs_pixels:
+                        views = [b.render_pixels() for b in bases]
+                        frames = {c: np.stack([v[c] for v in views]) for c in cameras}
+                        t1 = time.perf_counter()
+                        timings.render += t1 - t0
+                        t0 = t1
+                        if inputs == "pixels":
+                            x = frames
+                        elif inputs == "tokens":
+                            x = {c: encoder.tokens(frames[c]).numpy() for c in cameras}
+                        else:
+                            x = np.concatenate([encoder.encode(frames[c]).numpy() for c in cameras], axis=1)
+                        if inputs != "pixels":
+                            frames_encoded += len(active) * len(cameras)
+                    else:
+                        x = encoder.encode(None, state=np.stack([b.privileged_state() for b in bases])).numpy()
                 t1 = time.perf_counter()
-                actions = actor.act(active, emb, proprio)
+                actions = actor.act(active, x, proprio)
                 t2 = time.perf_counter()
                 timings.encode += t1 - t0
                 timings.policy += t2 - t1
                 still = []
                 for i, a in zip(active, actions):
-                    o, r, term, trunc, info = envs[i].step(np.clip(a, -1.0, 1.0))
-                    obs[i] = o
+                    _, r, term, trunc, info = envs[i].step(np.clip(a, -1.0, 1.0))
                     rec = state[i]
                     rec["length"] += 1
                     rec["return"] += float(r)
@@ -129,7 +152,7 @@ def evaluate(
                         bar.update(1)
                     else:
                         still.append(i)
-                timings.sim += time.perf_counter() - t2  # env step, rendering included
+                timings.sim += time.perf_counter() - t2  # env steps (frames are rendered above)
                 active = still
     finally:
         bar.close()

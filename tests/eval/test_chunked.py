@@ -1,14 +1,17 @@
-"""Diffusion Policy and ACT on frozen features: the classes doing the work are lerobot's own, they
-train on cached features, and lockstep rollouts keep lerobot's batched queues consistent."""
+"""Diffusion Policy and ACT: the classes doing the work are lerobot's own, they train on cached features,
+tokens or (fine-tuning) pixels, save / reload to identical actions, and lazy rollouts match eager ones."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 
+import encoders
 from h2r_eval.pipeline import RunRequest, run
-from h2r_eval.policies.chunked import ChunkedConfig, Standardiser, _samples, train_chunked
+from h2r_eval.policies.chunked import ChunkedConfig, Standardiser, TrainingFrames, load_actor, train_chunked
 from h2r_eval.presets import PRESETS
+from h2r_envs.errors import ConfigError
 
 
 def _episodes(rng, n=3, t=30, d=6):
@@ -17,6 +20,24 @@ def _episodes(rng, n=3, t=30, d=6):
         feats = rng.normal(size=(t, d)).astype(np.float32)
         out.append({"features": feats, "agent_pos": rng.normal(size=(t, 2)).astype(np.float32),
                     "actions": np.tanh(feats[:, :2]).astype(np.float32)})
+    return out
+
+
+def _token_episodes(rng, n=2, t=24, grid=3, d=8):
+    out = []
+    for _ in range(n):
+        tok = rng.normal(size=(t, grid * grid, d)).astype(np.float32)
+        out.append({"tokens": {"top": tok}, "agent_pos": rng.normal(size=(t, 2)).astype(np.float32),
+                    "actions": np.tanh(tok[:, 0, :2]).astype(np.float32)})
+    return out
+
+
+def _pixel_episodes(rng, n=2, t=12, size=32):
+    out = []
+    for _ in range(n):
+        px = rng.integers(0, 256, size=(t, size, size, 3), dtype=np.uint8)
+        out.append({"pixels": {"top": px}, "agent_pos": rng.normal(size=(t, 2)).astype(np.float32),
+                    "actions": np.tanh(rng.normal(size=(t, 2))).astype(np.float32)})
     return out
 
 
@@ -40,20 +61,131 @@ def test_policies_are_lerobots_and_train(kind):
 def test_dp_samples_follow_lerobots_windows():
     ep = {"features": np.arange(5, dtype=np.float32)[:, None], "agent_pos": np.zeros((5, 1), np.float32),
           "actions": np.arange(5, dtype=np.float32)[:, None]}
-    ident = Standardiser(np.array([[0.0], [1.0]]))
-    ident.mean[:], ident.std[:] = 0.0, 1.0
-    data = _samples([ep], ChunkedConfig("dp", dp_horizon=4, dp_obs_steps=2), ident, ident)
+    ident = Standardiser(mean=[0.0], std=[1.0])
+    data = TrainingFrames([ep], ChunkedConfig("dp", dp_horizon=4, dp_obs_steps=2, dp_action_steps=2),
+                          {"state": ident, "features": ident})
+    batch = data.batch(torch.arange(5))
     # frame 0: observations (0, 0) [clamped]; actions from t-1: (-1 pad, 0, 1, 2)
-    assert data["observation.environment_state"][0, :, 0].tolist() == [0.0, 0.0]
-    assert data["action"][0, :, 0].tolist() == [0.0, 0.0, 1.0, 2.0]
-    assert data["action_is_pad"][0].tolist() == [True, False, False, False]
-    assert data["action_is_pad"][4].tolist() == [False, False, True, True]
+    assert batch["observation.environment_state"][0, :, 0].tolist() == [0.0, 0.0]
+    assert batch["observation.environment_state"][3, :, 0].tolist() == [2.0, 3.0]
+    assert batch["action"][0, :, 0].tolist() == [0.0, 0.0, 1.0, 2.0]
+    assert batch["action_is_pad"][0].tolist() == [True, False, False, False]
+    assert batch["action_is_pad"][4].tolist() == [False, False, True, True]
+
+
+def _same_actions(actor, other, obs_fn, steps=10, n=2):
+    """Actions of two actors on the same observation stream, each under the same torch seed."""
+    out = []
+    for a in (actor, other):
+        torch.manual_seed(123)
+        a.reset(n)
+        out.append(np.stack([a.act(list(range(n)), obs_fn(k), np.full((n, 2), 0.1 * k, np.float32))
+                             for k in range(steps)]))
+    return out
+
+
+@pytest.mark.parametrize("kind", ["dp", "act"])
+def test_saved_and_reloaded_policy_gives_identical_actions(kind, tmp_path):
+    rng = np.random.default_rng(1)
+    actor, _ = train_chunked(_episodes(rng), ChunkedConfig(kind, epochs=2, batch_size=16), seed=0, progress=False)
+    path = actor.save(tmp_path / kind)
+    assert (path / "config.json").is_file() and (path / "model.safetensors").is_file()
+    reloaded = load_actor(path)
+    assert type(reloaded.policy) is type(actor.policy)
+    feats = rng.normal(size=(10, 2, 6)).astype(np.float32)
+    a, b = _same_actions(actor, reloaded, lambda k: feats[k])
+    np.testing.assert_array_equal(a, b)
+    if kind == "dp":  # DP samples noise: a different seed must give different actions
+        torch.manual_seed(7)
+        reloaded.reset(2)
+        c = reloaded.act([0, 1], feats[0], np.zeros((2, 2), np.float32))
+        assert not np.array_equal(c, a[0])
+
+
+def test_act_on_spatial_tokens_with_temporal_ensembling(tmp_path):
+    from lerobot.policies.act.modeling_act import ACTPolicy
+
+    rng = np.random.default_rng(2)
+    cfg = ChunkedConfig("act", epochs=3, batch_size=16, inputs="tokens", act_temporal_ensemble=0.01, act_chunk=8,
+                        act_dim_model=64)
+    actor, losses = train_chunked(_token_episodes(rng), cfg, seed=0, progress=False)
+    assert type(actor.policy) is ACTPolicy and actor.inputs == "tokens"
+    assert actor.policy.config.temporal_ensemble_coeff == 0.01 and actor.policy.config.n_action_steps == 1
+    assert actor.policy.model.encoder_img_feat_input_proj.in_channels == 8  # the tokens' width
+    assert losses[-1] < losses[0]
+    actor.reset(2)
+    assert actor.needs_observation()  # ensembling plans a chunk every step
+    tokens = rng.normal(size=(6, 2, 9, 8)).astype(np.float32)
+    reloaded = load_actor(actor.save(tmp_path / "act-tokens"))
+    a, b = _same_actions(actor, reloaded, lambda k: {"top": tokens[k]}, steps=6)
+    np.testing.assert_array_equal(a, b)
+    # the tokens matter: other tokens give other actions
+    c, _ = _same_actions(actor, reloaded, lambda k: {"top": tokens[k] + 1.0}, steps=6)
+    assert not np.allclose(a, c)
+
+
+@pytest.mark.parametrize("kind", ["dp", "act"])
+def test_finetune_trains_the_encoder_inside_lerobots_policy(kind, tmp_path):
+    enc = encoders.make("random-vit-tiny", input_size=32)
+    before = {k: v.clone() for k, v in enc.model.state_dict().items()}
+    cfg = ChunkedConfig(kind, epochs=1, batch_size=8, mode="finetune", act_dim_model=64, act_chunk=4)
+    actor, _ = train_chunked(_pixel_episodes(np.random.default_rng(3)), cfg, seed=0, encoder=enc, progress=False)
+    inner = actor.policy.diffusion.rgb_encoder if kind == "dp" else actor.policy.model.backbone
+    after = inner.net.state_dict()
+    assert any(not torch.equal(before[k], after[k]) for k in before), "the encoder's weights must train"
+    assert all(torch.equal(before[k], v) for k, v in enc.model.state_dict().items()), "the frozen encoder is untouched"
+    assert actor.inputs == "pixels"
+    reloaded = load_actor(actor.save(tmp_path / kind), encoder=enc)
+    frames = np.random.default_rng(4).integers(0, 256, size=(4, 2, 32, 32, 3), dtype=np.uint8)
+    a, b = _same_actions(actor, reloaded, lambda k: {"top": frames[k]}, steps=4)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_bad_settings_are_one_line_errors():
+    with pytest.raises(ConfigError, match="ACT only"):
+        ChunkedConfig("dp", inputs="tokens").validate()
+    with pytest.raises(ConfigError, match="temporal ensembling"):
+        ChunkedConfig("dp", act_temporal_ensemble=0.01).validate()
+    with pytest.raises(ConfigError, match="mode must be one of"):
+        ChunkedConfig("act", mode="frozenn").validate()
+    with pytest.raises(ConfigError, match="not bc"):
+        RunRequest(encoder="random-vit-tiny", suite="pusht", policy="bc", preset=PRESETS["smoke"],
+                   mode="finetune").validate()
+    with pytest.raises(ConfigError, match="no saved h2r policy"):
+        load_actor("/nonexistent/policy")
 
 
 @pytest.mark.parametrize("kind", ["dp", "act"])
 def test_smoke_runs_end_to_end(kind, tmp_path):
     record = run(RunRequest(encoder="random-vit-tiny", suite="pusht", policy=kind, preset=PRESETS["smoke"],
-                            results_dir=tmp_path, progress=False))
+                            results_dir=tmp_path, save_policies=tmp_path / "policies", progress=False))
     episodes = record.data["results"]["h2r/PushT-PushT-v0"]["0"]["episodes"]
     assert len(episodes) == 2 and all(0 <= e["max_coverage"] <= 1 for e in episodes)
     assert record.data["config"]["policy"] == kind
+    assert record.data["config"]["policy_settings"]["mode"] == "frozen"
+    saved = tmp_path / "policies" / record.id / "PushT-seed0"
+    assert load_actor(saved).card["encoder"]["fingerprint"] == record.data["config"]["encoder_fingerprint"]
+
+
+@pytest.mark.parametrize("kind", ["dp", "act"])
+def test_lazy_rollout_matches_encoding_every_step(kind):
+    """Rendering / encoding only when a chunk is planned gives the same episodes, with fewer frames."""
+    from h2r_eval.rollout import evaluate
+
+    enc = encoders.make("random-vit-tiny", input_size=32)
+    rng = np.random.default_rng(5)
+    eps = [{"features": rng.normal(size=(20, enc.dim)).astype(np.float32),
+            "agent_pos": rng.uniform(0, 512, size=(20, 2)).astype(np.float32),
+            "actions": rng.uniform(-1, 1, size=(20, 2)).astype(np.float32)} for _ in range(2)]
+    actor, _ = train_chunked(eps, ChunkedConfig(kind, epochs=1, batch_size=16, act_dim_model=64, act_chunk=5),
+                             seed=0, progress=False)
+    results = []
+    for lazy in (True, False):
+        torch.manual_seed(0)
+        recs, timings, frames = evaluate("h2r/PushT-PushT-v0", enc, actor, [100000, 100001], cameras=("top",),
+                                         image_size=32, max_episode_steps=16, n_envs=2, progress=False, lazy=lazy)
+        results.append((recs, frames))
+    assert results[0][0] == results[1][0]
+    assert results[1][1] == 2 * 16
+    # DP reads the 2 frames ending each 8-step chunk (4 per env), ACT 1 frame per 5-step chunk (4 per env)
+    assert results[0][1] == 2 * 4
