@@ -71,7 +71,15 @@ class MujocoCameras:
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, image_size)
         model.vis.global_.offheight = max(model.vis.global_.offheight, image_size)
         self._renderer = mujoco.Renderer(model, image_size, image_size)
-        if fast:
+        self._fast = fast
+        self.refresh()
+        self._flip = frozenset(flip)
+
+    def refresh(self) -> None:
+        """(Re-)clear the shadow, reflection and skybox flags; suites whose resets touch the scene call it."""
+        import mujoco
+
+        if self._fast:
             flags = self._renderer.scene.flags
             for flag in (
                 mujoco.mjtRndFlag.mjRND_SHADOW,
@@ -79,7 +87,6 @@ class MujocoCameras:
                 mujoco.mjtRndFlag.mjRND_SKYBOX,
             ):
                 flags[flag] = 0
-        self._flip = frozenset(flip)
 
     def render(self, data: Any, camera: str) -> np.ndarray:
         """One upright frame of ``camera``: uint8 ``(S, S, 3)``."""

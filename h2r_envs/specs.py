@@ -59,7 +59,29 @@ def _cortexbench(task: str, metaworld_name: str, instruction: str) -> TaskSpec:
     )
 
 
+_ROBOSUITE_CAMERAS = ("agentview", "robot0_eye_in_hand", "frontview", "birdview", "sideview", "robot0_robotview")
+
+
+def _robomimic(task: str, instruction: str) -> TaskSpec:
+    return TaskSpec(
+        env_id=f"h2r/Robomimic-{task}-v0",
+        suite="robomimic",
+        task=task,
+        entry_point="h2r_envs.robomimic.env:RobomimicEnv",
+        kwargs={"task": task},
+        cameras=_ROBOSUITE_CAMERAS,
+        default_cameras=("agentview", "robot0_eye_in_hand"),
+        max_episode_steps=400,  # robomimic's rollout horizon
+        instruction=instruction,
+        tags=("sim", "robosuite", "benchmarking"),
+    )
+
+
 SPECS: tuple[TaskSpec, ...] = (
+    # The paper's headline table starts with Robomimic (robosuite 1.5.1, robomimic's dataset settings).
+    _robomimic("Lift", "lift the cube"),
+    _robomimic("MoveCan", "move the can into its bin"),
+    _robomimic("Square", "put the square nut onto the square peg"),
     # CortexBench's MetaWorld task choice.
     _cortexbench("Assembly", "assembly-v3", "put the ring onto the peg"),
     _cortexbench("ButtonPress", "button-press-topdown-v3", "press the button down from the top"),

@@ -4,6 +4,7 @@
              [--mode frozen|finetune] [--inputs pooled|tokens] [--temporal-ensemble C] [--save-policies DIR]
     h2r-eval demos record --suite S [--tasks T ...] [--n N] [--preset P]
     h2r-eval demos export --suite S --tasks T [--n N] --to DIR
+    h2r-eval demos import robomimic FILE --env h2r/Robomimic-Lift-v0 [--cameras C] [--image-size 84]
     h2r-eval report
     h2r-eval envs [--suite S] [--episodes 20]
     h2r-eval encoders
@@ -100,6 +101,14 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--to", type=Path, required=True, help="target directory (one subfolder per task)")
     _add_common(exp, suite_required=True)
 
+    imp = dsub.add_parser("import", help="import demos recorded elsewhere (robomimic HDF5) into the demo store")
+    imp.add_argument("format", help="file format: robomimic")
+    imp.add_argument("path", type=Path, help="the file to import")
+    imp.add_argument("--env", required=True, help="target env id, e.g. h2r/Robomimic-Lift-v0")
+    imp.add_argument("--cameras", type=_csv_list, help="cameras to re-render (default: the task's)")
+    imp.add_argument("--image-size", type=_positive, default=84, help="re-rendered frame side (default 84)")
+    imp.add_argument("--no-progress", action="store_true")
+
     rep = sub.add_parser("report", help="write results/LEADERBOARD.md from results/runs/*.json")
     rep.add_argument("--results", type=Path, default=Path("results"))
 
@@ -158,7 +167,25 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_import(args) -> int:
+    from h2r_eval.importers import IMPORT_FORMATS, import_robomimic
+    from h2r_envs.core import check_choice
+
+    check_choice("import format", args.format, IMPORT_FORMATS)
+    demo_set, reports = import_robomimic(args.path, args.env, cameras=tuple(args.cameras) if args.cameras else None,
+                                         image_size=args.image_size, progress=not args.no_progress)
+    print(f"{'demo':12s} {'steps':>6s} {'success':>8s} {'max drift':>10s} {'final drift':>12s}")
+    for r in reports:
+        print(f"{r.name:12s} {r.length:6d} {str(r.success):>8s} {r.max_drift:10.2e} {r.final_drift:12.2e}")
+    print(f"imported {len(reports)} demos into {demo_set.directory}")
+    print("drift: largest |qpos, qvel| difference between replaying the actions from the first recorded state "
+          "and the recorded states")
+    return 0
+
+
 def _cmd_demos(args) -> int:
+    if args.demos_command == "import":
+        return _cmd_import(args)
     from h2r_eval.data import DemoStore
     from h2r_eval.presets import get_preset
     from h2r_envs.specs import suite_specs

@@ -28,4 +28,8 @@ def make(env_id: str) -> Expert:
         from h2r_envs.experts.pusht import PushTExpert
 
         return PushTExpert(max_steps=spec.max_episode_steps)
+    if spec.suite == "robomimic":
+        from h2r_envs.experts.robomimic import RobomimicExpert
+
+        return RobomimicExpert(spec.task)
     raise NotImplementedError(f"no expert for suite {spec.suite}")  # unreachable: every suite has one

@@ -1,0 +1,1 @@
+"""Robomimic tasks on robosuite."""

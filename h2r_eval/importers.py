@@ -1,0 +1,197 @@
+"""Importing demonstrations recorded elsewhere into the demo store.
+
+``import_robomimic`` reads robomimic's HDF5 layout::
+
+    data                     attrs: env_args (JSON), total
+    data/demo_<i>            attrs: model_file (MJCF XML), num_samples
+    data/demo_<i>/actions    (N, 7)
+    data/demo_<i>/states     (N, 1 + nq + nv)   robosuite's flattened MuJoCo state before each action
+    data/demo_<i>/rewards    (N,)   dones (N,)   obs/..., next_obs/... (not needed: we re-render)
+
+For each demo it loads the demo's own model (asset paths rewritten to this robosuite install by
+robosuite's ``edit_model_xml``), sets every recorded state and re-renders the observation at our
+camera settings -- what robomimic's ``dataset_states_to_obs`` does -- and replays the actions from
+the first state to report how far the simulation drifts from the recorded states. Success comes
+from the file's reward / done signal. The episodes land in the demo store under a key naming the
+file's sha256, so the same file imports once.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from h2r_eval.data import STORE_VERSION, DemoSet, DemoStore, Episode
+from h2r_eval.storage import atomic_save_npz, atomic_write_json, file_sha256
+from h2r_envs.errors import ConfigError
+from h2r_envs.specs import get_spec
+
+IMPORT_FORMATS = ("robomimic",)
+
+
+@dataclass
+class DemoReport:
+    """What importing one demo found."""
+
+    name: str
+    length: int
+    success: bool
+    max_drift: float
+    """Largest absolute difference between replayed and recorded ``[qpos, qvel]`` over the demo."""
+    final_drift: float
+    """The same at the last step."""
+
+
+def _demo_names(data) -> list[str]:
+    names = [k for k in data.keys() if k.startswith("demo_")]
+    return sorted(names, key=lambda k: int(k.split("_", 1)[1]) if k.split("_", 1)[1].isdigit() else k)
+
+
+def import_robomimic(path: str | Path, env_id: str, *, cameras: tuple[str, ...] | None = None,
+                     image_size: int | None = None, store: DemoStore | None = None,
+                     progress: bool = True) -> tuple[DemoSet, list[DemoReport]]:
+    """Import a robomimic HDF5 file into the demo store for ``env_id``; see the module docstring.
+
+    Raises:
+        ConfigError: the file is missing or not in robomimic's layout, or was recorded for another
+            task, robot or controller.
+    """
+    import gymnasium as gym
+    import h5py
+
+    from h2r_envs.robomimic.env import check_env_args
+
+    spec = get_spec(env_id)
+    if spec.suite != "robomimic":
+        raise ConfigError(f"robomimic files import into the robomimic suite, not {env_id}")
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"no such file: {path}")
+    cameras = tuple(cameras or spec.default_cameras)
+    image_size = int(image_size or 84)
+    store = store or DemoStore()
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise ConfigError(f"{path} is not an HDF5 file ({e})") from None
+    with f:
+        if "data" not in f or "env_args" not in f["data"].attrs:
+            raise ConfigError(f"{path} is not in robomimic's layout (no data group with env_args)")
+        env_args = json.loads(f["data"].attrs["env_args"])
+        check_env_args(env_args, spec.task)
+        names = _demo_names(f["data"])
+        if not names:
+            raise ConfigError(f"{path} holds no demo_* groups")
+        sha = file_sha256(path)
+        meta: dict[str, Any] = {"store_version": STORE_VERSION, "env_id": env_id, "cameras": list(cameras),
+                                "image_size": image_size, "lighting": "default",
+                                "expert": f"robomimic-import/{sha[:16]}", "source": {"format": "robomimic",
+                                "sha256": sha, "env_version": env_args.get("env_version")}}
+        directory = store.directory(meta)
+        directory.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(directory / "meta.json", meta)
+        index: dict[str, dict[str, Any]] = {}
+        reports = []
+        env = gym.make(env_id, cameras=cameras, image_size=image_size)
+        base = env.unwrapped
+        try:
+            for seed, name in enumerate(tqdm(names, desc=f"import {path.name}", unit="demo", disable=not progress,
+                                             leave=False)):
+                demo = f["data"][name]
+                episode, report = _import_demo(base, demo, name, seed)
+                out = directory / f"episode_{seed:06d}.npz"
+                atomic_save_npz(out, episode.arrays())
+                index[str(seed)] = {"sha256": file_sha256(out), "length": len(episode), "success": episode.succeeded,
+                                    "source_demo": name, "max_drift": report.max_drift}
+                reports.append(report)
+        finally:
+            env.close()
+        atomic_write_json(directory / "index.json", index)
+    return DemoSet(env_id, directory, meta, list(range(len(names))), index), reports
+
+
+def _import_demo(base, demo, name: str, seed: int) -> tuple[Episode, DemoReport]:
+    for key in ("actions", "states"):
+        if key not in demo:
+            raise ConfigError(f"{name} has no '{key}' dataset")
+    if "model_file" not in demo.attrs:
+        raise ConfigError(f"{name} has no model_file attribute")
+    actions = np.asarray(demo["actions"], np.float32)
+    states = np.asarray(demo["states"], np.float64)
+    rewards = np.asarray(demo["rewards"], np.float32) if "rewards" in demo else np.zeros(len(actions), np.float32)
+    dones = np.asarray(demo["dones"], bool) if "dones" in demo else np.zeros(len(actions), bool)
+    if len(states) != len(actions) or actions.ndim != 2 or actions.shape[1] != 7:
+        raise ConfigError(f"{name}: expected N states and N x 7 actions, got {states.shape} and {actions.shape}")
+    base.load_model_xml(demo.attrs["model_file"])
+    if states.shape[1] != len(base.flat_state()):
+        raise ConfigError(f"{name}: states have {states.shape[1]} entries but the demo's model needs "
+                          f"{len(base.flat_state())}")
+    # Re-render every recorded state at our camera settings.
+    frames: dict[str, list[np.ndarray]] = {c: [] for c in base.cameras}
+    agent_pos, priv, subgoals = [], [], []
+    names = None
+    for t, s in enumerate(states):
+        base.set_flat_state(s)
+        if t == 0:
+            base.mark_episode_start()
+        for c, img in base.render_pixels().items():
+            frames[c].append(img)
+        agent_pos.append(base.agent_pos())
+        priv.append(base.privileged_state())
+        info = base._sim_evaluate()
+        names = names or tuple(info["subgoals"])
+        subgoals.append([info["subgoals"][n] for n in names])
+    # subgoals are stored "after each action": the state one step later (the last one repeats)
+    subgoals = subgoals[1:] + subgoals[-1:]
+    # Replay the actions from the first state and compare with the recorded ones.
+    base.set_flat_state(states[0], reset_controllers=True)
+    rs = base.robosuite_env
+    drifts = []
+    for t, a in enumerate(actions[:-1]):
+        rs.step(a.astype(np.float64))
+        drifts.append(float(np.abs(base.flat_state()[1:] - states[t + 1][1:]).max()))
+    success = (rewards > 0) | dones
+    episode = Episode(
+        seed=seed, pixels={c: np.stack(v) for c, v in frames.items()}, agent_pos=np.stack(agent_pos).astype(np.float32),
+        state=np.stack(priv).astype(np.float32), actions=actions, rewards=rewards, success=success,
+        subgoals=np.asarray(subgoals, bool).reshape(len(actions), len(names)), subgoal_names=names,
+        physics_warnings=np.zeros(len(actions), np.int32))
+    return episode, DemoReport(name, len(actions), bool(success.any()), max(drifts, default=0.0),
+                               drifts[-1] if drifts else 0.0)
+
+
+def write_robomimic(path: str | Path, env_id: str, episodes: list[dict[str, np.ndarray | str]]) -> Path:
+    """Write demos in robomimic's HDF5 layout (what robomimic's data collection produces).
+
+    Each episode dict holds ``model_file`` (XML), ``states`` ``(N, D)``, ``actions`` ``(N, 7)``,
+    ``rewards`` ``(N,)``, ``dones`` ``(N,)`` and optionally ``obs`` ``{key: (N, ...)}``. Used by the
+    tests and by ``h2r-eval demos export`` users who want robomimic-format files.
+    """
+    import h5py
+
+    from h2r_envs.robomimic.env import env_args
+
+    spec = get_spec(env_id)
+    path = Path(path)
+    with h5py.File(path, "w") as f:
+        data = f.create_group("data")
+        total = 0
+        for i, ep in enumerate(episodes):
+            g = data.create_group(f"demo_{i}")
+            g.attrs["model_file"] = ep["model_file"]
+            g.attrs["num_samples"] = len(ep["actions"])
+            for key in ("states", "actions", "rewards", "dones"):
+                g.create_dataset(key, data=np.asarray(ep[key]))
+            for key, value in (ep.get("obs") or {}).items():
+                g.create_dataset(f"obs/{key}", data=np.asarray(value))
+            total += len(ep["actions"])
+        data.attrs["total"] = total
+        data.attrs["env_args"] = json.dumps(env_args(spec.task))
+        mask = f.create_group("mask")
+        mask.create_dataset("train", data=np.array([f"demo_{i}" for i in range(len(episodes))], dtype="S"))
+    return path

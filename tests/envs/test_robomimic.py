@@ -1,0 +1,144 @@
+"""Robomimic suite: robomimic's settings, the experts, seeding, and importing robomimic HDF5 files."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import gymnasium as gym
+import h5py
+import numpy as np
+import pytest
+
+import h2r_envs  # noqa: F401
+from h2r_envs.errors import ConfigError
+from h2r_envs.experts import make as make_expert
+from h2r_envs.robomimic.env import ROBOSUITE_KWARGS, check_env_args, env_args
+
+LIFT = "h2r/Robomimic-Lift-v0"
+
+
+def _rollout_file(tmp_path, n_demos=3, steps=30, *, foreign_paths=True):
+    """A robomimic-layout file from short real expert rollouts (robosuite's own state format)."""
+    from h2r_eval.importers import write_robomimic
+
+    env = gym.make(LIFT, obs_mode="state")
+    base, expert = env.unwrapped, make_expert(LIFT)
+    rs = base.robosuite_env
+    episodes = []
+    for seed in range(n_demos):
+        obs, info = env.reset(seed=seed)
+        expert.reset(env)
+        xml = rs.sim.model.get_xml()
+        if foreign_paths:  # as if recorded on another machine: absolute mesh paths that do not exist here
+            import robosuite
+
+            xml = xml.replace(robosuite.__path__[0], "/home/someone/elsewhere/robosuite")
+        states, actions, rewards = [], [], []
+        for _ in range(steps if seed < n_demos - 1 else 80):  # the last demo runs to success
+            states.append(base.flat_state())
+            a = expert.act(obs, info)
+            obs, r, _, _, info = env.step(a)
+            actions.append(a)
+            rewards.append(float(info["is_success"]))
+            if info["is_success"]:
+                break
+        episodes.append({"model_file": xml, "states": np.array(states), "actions": np.array(actions),
+                         "rewards": np.array(rewards), "dones": np.array(rewards) > 0,
+                         "obs": {"robot0_eef_pos": np.zeros((len(actions), 3))}})
+    env.close()
+    return write_robomimic(tmp_path / "lift.hdf5", LIFT, episodes), episodes
+
+
+def test_settings_match_robomimics_dataset_env_args():
+    args = env_args("Lift")
+    kw = args["env_kwargs"]
+    assert args["env_name"] == "Lift" and kw["robots"] == "Panda" and kw["control_freq"] == 20
+    assert kw["camera_names"] == ["agentview", "robot0_eye_in_hand"] and kw["camera_heights"] == 84
+    assert kw["reward_shaping"] is False
+    arm = kw["controller_configs"]["body_parts"]["right"]
+    assert arm["type"] == "OSC_POSE" and arm["kp"] == 150 and arm["output_max"] == [0.05, 0.05, 0.05, 0.5, 0.5, 0.5]
+    check_env_args(args, "Lift")
+    # robomimic's pre-1.5 files carry the arm controller directly, with "damping" for the ratio
+    legacy = {"env_name": "PickPlaceCan", "env_kwargs": {**ROBOSUITE_KWARGS, "robots": ["Panda"], "controller_configs": {
+        "type": "OSC_POSE", "kp": 150, "damping": 1, "impedance_mode": "fixed", "uncouple_pos_ori": True,
+        "output_max": [0.05, 0.05, 0.05, 0.5, 0.5, 0.5], "output_min": [-0.05, -0.05, -0.05, -0.5, -0.5, -0.5]}}}
+    check_env_args(legacy, "MoveCan")
+    with pytest.raises(ConfigError, match="PickPlaceCan"):
+        check_env_args(legacy, "Square")
+    with pytest.raises(ConfigError, match="robots"):
+        check_env_args({**legacy, "env_kwargs": {**legacy["env_kwargs"], "robots": ["Sawyer"]}}, "MoveCan")
+
+
+def test_reset_seed_alone_fixes_the_episode_and_leaves_global_numpy_alone():
+    env = gym.make(LIFT, obs_mode="state")
+    np.random.seed(123)
+    before = np.random.get_state()[1].copy()
+    a = env.reset(seed=7)[0]
+    env.step(np.zeros(7, np.float32))
+    env.reset(seed=3)
+    b = env.reset(seed=7)[0]
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, env.reset(seed=8)[0])
+    assert np.array_equal(np.random.get_state()[1], before), "robosuite's global draws must not leak"
+    env.close()
+
+
+@pytest.mark.parametrize("task", ["Lift", "MoveCan", "Square"])
+def test_expert_solves_the_first_seeds(task):
+    env_id = f"h2r/Robomimic-{task}-v0"
+    env = gym.make(env_id, obs_mode="state")
+    expert = make_expert(env_id)
+    seen = {}
+    for seed in range(2):
+        obs, info = env.reset(seed=seed)
+        expert.reset(env)
+        for _ in range(400):
+            obs, _, _, trunc, info = env.step(expert.act(obs, info))
+            for k, v in info["subgoals"].items():
+                seen[k] = seen.get(k, False) or v
+            if info["is_success"] or trunc:
+                break
+        assert info["is_success"], f"{task} expert failed on seed {seed}"
+    assert seen["grasped"]
+    env.close()
+
+
+def test_import_rerenders_tracks_states_and_keeps_success(tmp_path):
+    from h2r_eval.data import DemoStore
+    from h2r_eval.importers import import_robomimic
+
+    path, episodes = _rollout_file(tmp_path)
+    store = DemoStore(tmp_path / "store")
+    demo_set, reports = import_robomimic(path, LIFT, store=store, progress=False)
+    assert [r.name for r in reports] == ["demo_0", "demo_1", "demo_2"]
+    for seed, (report, ep) in enumerate(zip(reports, episodes)):
+        got = demo_set.episode(seed)
+        assert got.pixels["agentview"].shape == (len(ep["actions"]), 84, 84, 3)
+        assert got.pixels["robot0_eye_in_hand"].dtype == np.uint8 and got.pixels["agentview"].std() > 5
+        assert report.max_drift < 1e-4, f"{report.name} drifts {report.max_drift}"
+        np.testing.assert_array_equal(got.success, ep["rewards"] > 0)
+        np.testing.assert_array_equal(got.actions, ep["actions"].astype(np.float32))
+    assert reports[-1].success and not reports[0].success
+    # the re-rendered first frame is the frame our env renders at that state (the model rebuilt from
+    # the file's XML differs in a few pixels of the gripper's visual sites)
+    env = gym.make(LIFT)
+    obs, _ = env.reset(seed=0)
+    env.close()
+    same = demo_set.episode(0).pixels["agentview"][0] == obs["pixels"]["agentview"]
+    assert same.mean() > 0.99
+
+
+def test_import_into_another_task_or_a_bad_file_exits_2(tmp_path):
+    path, _ = _rollout_file(tmp_path, n_demos=1, steps=3)
+    cmd = [sys.executable, "-m", "h2r_eval.cli", "demos", "import", "robomimic", str(path), "--env",
+           "h2r/Robomimic-Square-v0", "--no-progress"]
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    assert out.returncode == 2 and "Lift" in out.stderr and len(out.stderr.strip().splitlines()) == 1
+    with h5py.File(tmp_path / "other.hdf5", "w") as f:
+        f.create_group("data").attrs["env_args"] = json.dumps({"env_name": "Lift", "env_kwargs": {"robots": "UR5e"}})
+    cmd[6] = str(tmp_path / "other.hdf5")
+    cmd[8] = LIFT
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    assert out.returncode == 2 and "UR5e" in out.stderr
