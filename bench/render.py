@@ -1,4 +1,6 @@
-"""Render cost per 224x224 frame: our settings against MetaWorld's defaults, same run.
+"""Render cost: our settings against the simulators' defaults, same run.
+
+CortexBench (per 224x224 frame):
 
 For each CortexBench task, both envs step with the same actions and each frame's render call is
 timed: ours (``MujocoCameras``: no multisampling, shadows, reflections, skybox) and MetaWorld's own
@@ -8,7 +10,12 @@ timed: ours (``MujocoCameras``: no multisampling, shadows, reflections, skybox) 
 Each task runs in a fresh process: gymnasium's offscreen viewer renders black frames once an earlier
 EGL context in the same process has been freed, which would flatter the peer.
 
-    python bench/render.py [--size 224] [--frames 200]
+Robomimic (per env step with 2 cameras, agentview + robot0_eye_in_hand at 84x84): our env's step
+returning pixels against a robosuite env made with robosuite's defaults for camera observations
+(``use_camera_obs=True``, its offscreen renderer with the model's multisampling and shadows), same
+actions, steps interleaved. Target: ours >= 2.5x faster.
+
+    python bench/render.py [--suite cortexbench|robomimic] [--size 224] [--frames 200]
 """
 
 from __future__ import annotations
@@ -63,24 +70,46 @@ def measure(env_id: str, size: int, frames: int, repeats: int) -> dict:
     return {"ours": ours_ms, "peer": peer_ms}
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--size", type=int, default=224)
-    ap.add_argument("--frames", type=int, default=200)
-    ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--task", help=argparse.SUPPRESS)  # one task in this process (used by the driver)
-    args = ap.parse_args()
-    if args.task:
-        print(json.dumps(measure(args.task, args.size, args.frames, args.repeats)))
-        return
+def measure_robomimic(env_id: str, frames: int, repeats: int) -> dict:
+    import gymnasium as gym
 
     import h2r_envs
+    from h2r_envs.robomimic.env import ROBOSUITE_KWARGS, make_robosuite, seeded_global_numpy
 
-    print(f"ms per {args.size}x{args.size} frame, corner2 (median of {args.frames} after 20 warm-up, "
-          f"interleaved, {args.repeats} repeats)")
-    print(f"{'task':34s} {'ours':>22s} {'MetaWorld default':>22s} {'ratio':>7s}")
+    spec = h2r_envs.get_spec(env_id)
+    ours = gym.make(env_id, cameras=("agentview", "robot0_eye_in_hand"), image_size=84)
+    ours.reset(seed=0)
+    peer = make_robosuite(spec.task, has_offscreen_renderer=True, use_camera_obs=True, hard_reset=True,
+                          camera_names=list(ROBOSUITE_KWARGS["camera_names"]))
+    with seeded_global_numpy(0):
+        peer.reset()
+    rng = np.random.default_rng(0)
+    actions = {}
+
+    def between():
+        actions["a"] = rng.uniform(-0.3, 0.3, 7).astype(np.float32)
+
+    last = {}
+
+    def step_ours():
+        last["ours"] = ours.step(actions["a"])[0]["pixels"]
+
+    def step_peer():
+        last["peer"] = peer.step(actions["a"].astype(np.float64))[0]
+
+    ours_ms, peer_ms, _ = interleaved_ms(step_ours, step_peer, frames=frames, repeats=repeats, between=between)
+    assert all(v.mean() > 10 for v in last["ours"].values()), "our renderer returned a blank frame"
+    assert last["peer"]["agentview_image"].mean() > 10, "robosuite returned a blank frame"
+    ours.close()
+    peer.close()
+    return {"ours": ours_ms, "peer": peer_ms}
+
+
+def _run_suite(suite: str, args) -> list[float]:
+    import h2r_envs
+
     ratios = []
-    for spec in h2r_envs.suite_specs("cortexbench"):
+    for spec in h2r_envs.suite_specs(suite):
         out = subprocess.run(
             [sys.executable, __file__, "--task", spec.env_id, "--size", str(args.size), "--frames", str(args.frames),
              "--repeats", str(args.repeats)], capture_output=True, text=True, check=True,
@@ -89,7 +118,36 @@ def main() -> None:
         ratio = statistics.median(res["peer"]) / statistics.median(res["ours"])
         ratios.append(ratio)
         print(f"{spec.env_id:34s} {fmt(res['ours']):>22s} {fmt(res['peer']):>22s} {ratio:6.1f}x", flush=True)
-    print(f"min ratio {min(ratios):.1f}x (target >= 5x): {'PASS' if min(ratios) >= 5 else 'FAIL'}")
+    return ratios
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=224)
+    ap.add_argument("--frames", type=int, default=200)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--suite", choices=("cortexbench", "robomimic"), help="one suite only (default: both)")
+    ap.add_argument("--task", help=argparse.SUPPRESS)  # one task in this process (used by the driver)
+    args = ap.parse_args()
+    if args.task:
+        if args.task.startswith("h2r/Robomimic"):
+            print(json.dumps(measure_robomimic(args.task, min(args.frames, 100), args.repeats)))
+        else:
+            print(json.dumps(measure(args.task, args.size, args.frames, args.repeats)))
+        return
+    suites = [args.suite] if args.suite else ["cortexbench", "robomimic"]
+    if "cortexbench" in suites:
+        print(f"ms per {args.size}x{args.size} frame, corner2 (median of {args.frames} after 20 warm-up, "
+              f"interleaved, {args.repeats} repeats)")
+        print(f"{'task':34s} {'ours':>22s} {'MetaWorld default':>22s} {'ratio':>7s}")
+        ratios = _run_suite("cortexbench", args)
+        print(f"min ratio {min(ratios):.1f}x (target >= 5x): {'PASS' if min(ratios) >= 5 else 'FAIL'}\n")
+    if "robomimic" in suites:
+        print(f"ms per env step with 2 cameras at 84x84 (median of {min(args.frames, 100)} after 20 warm-up, "
+              f"interleaved, {args.repeats} repeats)")
+        print(f"{'task':34s} {'ours':>22s} {'robosuite default':>22s} {'ratio':>7s}")
+        ratios = _run_suite("robomimic", args)
+        print(f"min ratio {min(ratios):.1f}x (target >= 2.5x): {'PASS' if min(ratios) >= 2.5 else 'FAIL'}")
 
 
 if __name__ == "__main__":

@@ -58,11 +58,14 @@ class MujocoCameras:
             are switched off here, which has to happen before the GL context exists.
         image_size: Side ``S`` of the square images.
         flip: Cameras whose images come out rotated by 180 degrees and are turned upright.
+        hidden_groups: Geom groups not drawn (robosuite hides its collision geoms, group 0, in its
+            camera observations).
         fast: Apply the fast settings (the default). ``False`` keeps the model's own settings; the
             benchmark uses it as the peer.
     """
 
-    def __init__(self, model: Any, image_size: int, *, flip: Iterable[str] = (), fast: bool = True):
+    def __init__(self, model: Any, image_size: int, *, flip: Iterable[str] = (), fast: bool = True,
+                 hidden_groups: Iterable[int] = ()):
         import mujoco
 
         if fast:
@@ -74,6 +77,9 @@ class MujocoCameras:
         self._fast = fast
         self.refresh()
         self._flip = frozenset(flip)
+        self._option = mujoco.MjvOption()
+        for group in hidden_groups:
+            self._option.geomgroup[group] = 0
 
     def refresh(self) -> None:
         """(Re-)clear the shadow, reflection and skybox flags; suites whose resets touch the scene call it."""
@@ -90,7 +96,7 @@ class MujocoCameras:
 
     def render(self, data: Any, camera: str) -> np.ndarray:
         """One upright frame of ``camera``: uint8 ``(S, S, 3)``."""
-        self._renderer.update_scene(data, camera=camera)
+        self._renderer.update_scene(data, camera=camera, scene_option=self._option)
         image = self._renderer.render()
         if camera in self._flip:
             image = np.ascontiguousarray(image[::-1, ::-1])

@@ -13,11 +13,12 @@ rollouts. This is our own thin adapter, not robosuite's ``GymWrapper``.
 * Fast path: ``hard_reset=False`` (a reset re-samples placements in the same model, ~4 ms instead of
   rebuilding the sim and GL context); frames come from our own ``MujocoCameras`` on robosuite's
   model with multisampling and the shadow map off and shadow / reflection / skybox flags cleared,
-  re-applied after every reset; only requested cameras are rendered; robosuite's own camera
-  observables are off.
+  re-applied after every reset; collision geoms hidden as robosuite's camera observations hide
+  them; only requested cameras are rendered; robosuite's own camera observables are off.
 * ``reset(seed=s)`` alone fixes the episode: robosuite's placement samplers and initial-joint noise
   draw from NumPy's global generator, which is seeded from ``self.np_random`` for the reset and
-  restored afterwards, so nothing outside is disturbed.
+  restored afterwards, so nothing outside is disturbed. What robosuite draws once per model load
+  (Lift's cube size) is drawn under seed 0, so it is the same in every process.
 * ``info``: ``is_success`` (robosuite's ``_check_success``), ``subgoals``: Lift ``grasped``,
   ``lifted``; MoveCan ``grasped``, ``can_picked``; Square ``grasped``, ``nut_lifted``, ``nut_on_peg``.
 """
@@ -34,6 +35,9 @@ from gymnasium import spaces
 from h2r_envs.core import H2REnv, MujocoCameras, SceneLighting
 from h2r_envs.errors import ConfigError
 from h2r_envs.specs import SPECS
+
+#: Geom groups robosuite leaves out of its camera observations (collision meshes).
+COLLISION_GROUPS = (0,)
 
 #: The robosuite environment behind each task name.
 ROBOSUITE_ENVS = {"Lift": "Lift", "MoveCan": "PickPlaceCan", "Square": "NutAssemblySquare"}
@@ -176,17 +180,19 @@ class RobomimicEnv(H2REnv):
         super().__init__(cameras=cameras, image_size=image_size, lighting=lighting, obs_mode=obs_mode,
                          render_mode=render_mode)
         self.task = task
-        self._rs = make_robosuite(task)
-        with seeded_global_numpy(0):
+        with seeded_global_numpy(0):  # robosuite draws model details (Lift's cube size) at load time
+            self._rs = make_robosuite(task)
             self._rs.reset()
         self._model, self._data = self._rs.sim.model._model, self._rs.sim.data._data
-        self._cameras = MujocoCameras(self._model, self.image_size)
+        self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
         self._scene_lighting = SceneLighting(self._model, self._data)
         robot = self._rs.robots[0]
         self._gripper = robot.gripper
         self._start_z = float(self.object_pos()[2])
         state_dim = len(self._state_vector())
-        self._build_spaces(7, spaces.Box(-np.inf, np.inf, (9,), np.float32),
+        # eef position (m, world), quaternion, finger joints (m): bounds well outside what the arm reaches
+        self._pos_lo = np.array([-3.0] * 3 + [-1.0] * 4 + [-0.1] * 2, np.float32)
+        self._build_spaces(7, spaces.Box(self._pos_lo, -self._pos_lo, dtype=np.float32),
                            spaces.Box(-np.inf, np.inf, (state_dim,), np.float32))
         self._obs: dict[str, np.ndarray] = {}
 
@@ -215,7 +221,7 @@ class RobomimicEnv(H2REnv):
         rs.sim.reset()
         self._cameras.close()
         self._model, self._data = rs.sim.model._model, rs.sim.data._data
-        self._cameras = MujocoCameras(self._model, self.image_size)
+        self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
         self._scene_lighting = SceneLighting(self._model, self._data)
         self._gripper = rs.robots[0].gripper
 
@@ -295,7 +301,8 @@ class RobomimicEnv(H2REnv):
 
     def _agent_pos(self) -> np.ndarray:
         o = self._obs
-        return np.concatenate([o["robot0_eef_pos"], o["robot0_eef_quat"], o["robot0_gripper_qpos"]]).astype(np.float32)
+        p = np.concatenate([o["robot0_eef_pos"], o["robot0_eef_quat"], o["robot0_gripper_qpos"]]).astype(np.float32)
+        return np.clip(p, self._pos_lo, -self._pos_lo)
 
     def _physics_warnings(self) -> int:
         return int(sum(w.number for w in self._data.warning))

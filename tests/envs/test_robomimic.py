@@ -142,3 +142,22 @@ def test_import_into_another_task_or_a_bad_file_exits_2(tmp_path):
     cmd[8] = LIFT
     out = subprocess.run(cmd, capture_output=True, text=True)
     assert out.returncode == 2 and "UR5e" in out.stderr
+
+
+def test_frames_are_robosuites_camera_observations_upright():
+    """Our fast renderer shows what robosuite's own camera observations show, turned upright."""
+    from h2r_envs.robomimic.env import make_robosuite
+
+    env = gym.make(LIFT)
+    obs, _ = env.reset(seed=0)
+    peer = make_robosuite("Lift", has_offscreen_renderer=True, use_camera_obs=True, hard_reset=True)
+    peer.reset()
+    peer.sim.set_state_from_flattened(env.unwrapped.flat_state())
+    peer.sim.forward()
+    theirs = peer._get_observations(force_update=True)
+    for cam in ("agentview", "robot0_eye_in_hand"):
+        ours, ref = obs["pixels"][cam].astype(int), theirs[f"{cam}_image"].astype(int)
+        upright = np.abs(ref[::-1] - ours).mean()
+        assert upright < 4 < np.abs(ref - ours).mean(), f"{cam}: {upright}"  # only anti-aliasing / shadows differ
+    env.close()
+    peer.close()
