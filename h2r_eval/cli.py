@@ -190,7 +190,7 @@ def _cmd_demos(args) -> int:
     from h2r_eval.presets import get_preset
     from h2r_envs.specs import suite_specs
 
-    preset = get_preset(args.preset)
+    preset = get_preset(args.preset).for_suite(args.suite)
     specs = suite_specs(args.suite, _split_tasks(args.tasks))
     n = args.n or preset.n_demos
     if args.demos_command == "export":

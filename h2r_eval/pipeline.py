@@ -72,7 +72,7 @@ class RunRequest:
         """The DP / ACT settings of this run (validated)."""
         from h2r_eval.policies.chunked import ChunkedConfig
 
-        return ChunkedConfig(self.policy, epochs=self.preset.chunked_epochs, mode=self.mode, inputs=self.inputs,
+        return ChunkedConfig(self.policy, epochs=self.preset.for_suite(self.suite).chunked_epochs, mode=self.mode, inputs=self.inputs,
                              act_temporal_ensemble=self.temporal_ensemble).validate()
 
     def seeds(self) -> tuple[int, ...]:
@@ -87,7 +87,7 @@ def run(request: RunRequest) -> RunRecord:
 
     request.validate()
     t_start = time.perf_counter()
-    preset = request.preset
+    preset = request.preset.for_suite(request.suite)
     specs = request.specs()
     encoder = encoders.make(request.encoder, request.checkpoint, input_size=preset.encoder_input_size)
     seeds = request.seeds()

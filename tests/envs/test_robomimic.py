@@ -161,3 +161,21 @@ def test_frames_are_robosuites_camera_observations_upright():
         assert upright < 4 < np.abs(ref - ours).mean(), f"{cam}: {upright}"  # only anti-aliasing / shadows differ
     env.close()
     peer.close()
+
+
+def test_bc_smoke_run_through_the_harness(tmp_path):
+    from h2r_eval.data import DemoStore
+    from h2r_eval.features import FeatureCache
+    from h2r_eval.pipeline import RunRequest, run
+    from h2r_eval.presets import PRESETS
+
+    record = run(RunRequest(encoder="random-vit-tiny", suite="robomimic", policy="bc", preset=PRESETS["smoke"],
+                            tasks=["Lift"], results_dir=tmp_path, demo_store=DemoStore(tmp_path / "demos"),
+                            feature_cache=FeatureCache(tmp_path / "features"), progress=False))
+    cell = record.data["results"][LIFT]["0"]
+    assert len(cell["episodes"]) == 2 and set(cell["episodes"][0]["subgoals"]) == {"grasped", "lifted"}
+    assert record.data["config"]["cameras"][LIFT] == ["agentview", "robot0_eye_in_hand"]
+    assert record.data["counters"]["frames_encoded"] > 0
+    assert PRESETS["paper"].for_suite("robomimic").epochs == 200
+    assert PRESETS["paper"].for_suite("robomimic").n_eval_episodes == 200
+    assert PRESETS["paper"].for_suite("cortexbench").epochs == 100
