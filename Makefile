@@ -31,7 +31,8 @@ test-all: setup
 	$(BIN)/python -m pytest -q -m "slow or not slow"
 
 bench: setup
-	cd bench && ../$(BIN)/python render.py && ../$(BIN)/python overhead.py && ../$(BIN)/python features.py
+	cd bench && ../$(BIN)/python render.py && ../$(BIN)/python overhead.py && ../$(BIN)/python features.py \
+		&& ../$(BIN)/python train.py && ../$(BIN)/python rollout.py
 
 # Re-resolve the pinned stack into requirements.lock (hashes included).
 lock:

@@ -94,7 +94,12 @@ def measure_robomimic(env_id: str, frames: int, repeats: int) -> dict:
     def step_ours():
         last["ours"] = ours.step(actions["a"])[0]["pixels"]
 
+    gl = peer.sim._render_context_offscreen.gl_ctx
+
     def step_peer():
+        # robosuite makes its GL context current only when it creates it; with our renderer in the
+        # same process it must do so before rendering, as any second renderer would.
+        gl.make_current()
         last["peer"] = peer.step(actions["a"].astype(np.float64))[0]
 
     ours_ms, peer_ms, _ = interleaved_ms(step_ours, step_peer, frames=frames, repeats=repeats, between=between)
