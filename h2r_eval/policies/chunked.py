@@ -73,6 +73,14 @@ class ChunkedConfig:
     """ACT: transformer width (lerobot's default 512)."""
     act_temporal_ensemble: float | None = None
     """ACT: temporal-ensembling coefficient (a new chunk every step, blended); ``None``: whole chunks."""
+    device: str = "auto"
+    """Where the policy trains and runs: ``cpu``, ``cuda`` or ``auto`` (CUDA when available)."""
+
+    @property
+    def torch_device(self) -> str:
+        if self.device == "auto":
+            return "cuda" if torch.cuda.is_available() else "cpu"
+        return self.device
 
     def validate(self) -> "ChunkedConfig":
         if self.kind not in POLICY_KINDS:
@@ -85,6 +93,10 @@ class ChunkedConfig:
             raise ConfigError("spatial tokens feed ACT only; Diffusion Policy conditions on pooled vectors")
         if self.act_temporal_ensemble is not None and (self.kind != "act" or self.act_temporal_ensemble < 0):
             raise ConfigError("temporal ensembling is an ACT option and needs a coefficient >= 0 (ACT used 0.01)")
+        if self.device not in ("auto", "cpu", "cuda"):
+            raise ConfigError(f"device must be auto, cpu or cuda, got '{self.device}'")
+        if self.device == "cuda" and not torch.cuda.is_available():
+            raise ConfigError("device cuda requested but torch sees no CUDA device")
         if self.dp_action_steps > self.dp_horizon - self.dp_obs_steps + 1:
             raise ConfigError("dp_action_steps must be <= dp_horizon - dp_obs_steps + 1 (lerobot's constraint)")
         return self
@@ -141,7 +153,10 @@ class EncoderBackbone(nn.Module):
         self.output, self.feature_dim = output, encoder.dim
 
     def forward(self, x: torch.Tensor):
-        x = self.encoder.preprocess_float(x)
+        enc = self.encoder
+        if enc._mean.device != x.device:  # the normalisation constants follow the policy's device
+            enc._mean, enc._std = enc._mean.to(x.device), enc._std.to(x.device)
+        x = enc.preprocess_float(x)
         if self.output == "pooled":
             return self.encoder._features(x)
         return {"feature_map": tokens_to_grid(self.encoder._tokens(x))}
@@ -183,7 +198,8 @@ def lerobot_config(cfg: ChunkedConfig, inputs: dict, action_dim: int, encoder_di
 
     conf_cls, _ = _policy_classes(cfg.kind)
     outputs = {"action": PolicyFeature(FeatureType.ACTION, (action_dim,))}
-    common = dict(input_features=inputs, output_features=outputs, device="cpu", pretrained_backbone_weights=None)
+    common = dict(input_features=inputs, output_features=outputs, device=cfg.torch_device,
+                  pretrained_backbone_weights=None)
     if cfg.kind == "dp":
         extra = {}
         if cfg.mode == "finetune":  # our encoder replaces rgb_encoder; its width sets the conditioning size
@@ -335,7 +351,8 @@ def train_chunked(episodes: list[dict], cfg: ChunkedConfig, *, seed: int, encode
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
         conf = lerobot_config(cfg, inputs, data.actions.shape[1], encoder.dim if encoder is not None else 0)
-        policy = instantiate(cfg, conf, encoder)
+        device = torch.device(cfg.torch_device)
+        policy = instantiate(cfg, conf, encoder).to(device)
         gen = torch.Generator().manual_seed(seed)
         opt = torch.optim.AdamW(policy.get_optim_params(), lr=policy.config.optimizer_lr,
                                 weight_decay=policy.config.optimizer_weight_decay)
@@ -345,7 +362,8 @@ def train_chunked(episodes: list[dict], cfg: ChunkedConfig, *, seed: int, encode
             order = torch.randperm(len(data), generator=gen)
             total, steps = 0.0, 0
             for i in range(0, len(data), cfg.batch_size):
-                loss, _ = policy.forward(data.batch(order[i : i + cfg.batch_size]))
+                batch = {k: v.to(device, non_blocking=True) for k, v in data.batch(order[i : i + cfg.batch_size]).items()}
+                loss, _ = policy.forward(batch)
                 opt.zero_grad()
                 loss.backward()
                 opt.step()
@@ -375,6 +393,7 @@ class ChunkedActor:
 
     def __init__(self, policy, cfg: ChunkedConfig, norms: dict[str, Standardiser], card: dict[str, Any]):
         self.policy, self.cfg, self.norms, self.card = policy, cfg, norms, card
+        self._device = next(policy.parameters()).device
         self.inputs = cfg.runner_inputs
         self.cameras = tuple(card.get("cameras") or ())
         self._last: dict[str, np.ndarray] = {}
@@ -418,10 +437,10 @@ class ChunkedActor:
                 t = tokens_to_grid(t)
             elif self.inputs == "pixels" and key.startswith("observation.images."):
                 t = frames_to_float(t)
-            batch[key] = t
+            batch[key] = t.to(self._device)
         with torch.inference_mode():
             actions = self.policy.select_action(batch)
-        return actions.numpy()[slots]
+        return actions.cpu().numpy()[slots]
 
     # --- save / load ---------------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
@@ -454,19 +473,20 @@ def load_actor(path: str | Path, encoder=None) -> ChunkedActor:
     fields = dict(card["config"])
     cfg = replace(ChunkedConfig(fields.pop("kind")), **fields).validate()
     _, pol_cls = _policy_classes(cfg.kind)
-    if not _swaps_modules(cfg):
-        policy = pol_cls.from_pretrained(path, strict=True)
-    else:
-        from lerobot.configs.policies import PreTrainedConfig
+    from lerobot.configs.policies import PreTrainedConfig
 
-        conf = PreTrainedConfig.from_pretrained(path)
+    conf = PreTrainedConfig.from_pretrained(path)
+    conf.device = cfg.torch_device  # a policy trained on a GPU loads on a CPU-only machine too
+    if not _swaps_modules(cfg):
+        policy = pol_cls.from_pretrained(path, config=conf, strict=True)
+    else:
         if cfg.mode == "finetune" and encoder is None:
             import encoders
 
             info = card["encoder"]
             encoder = encoders.make(info["name"], input_size=info["input_size"])
-        policy = pol_cls._load_as_safetensor(instantiate(cfg, conf, encoder), str(path / "model.safetensors"),
-                                             "cpu", True)
+        policy = pol_cls._load_as_safetensor(instantiate(cfg, conf, encoder).to(conf.device),
+                                             str(path / "model.safetensors"), conf.device, True)
     policy.eval()
     norms = {k: Standardiser(mean=v["mean"], std=v["std"]) for k, v in card["norms"].items()}
     return ChunkedActor(policy, cfg, norms, {"encoder": card["encoder"], "cameras": card["cameras"]})

@@ -146,6 +146,8 @@ def test_bad_settings_are_one_line_errors():
         ChunkedConfig("dp", inputs="tokens").validate()
     with pytest.raises(ConfigError, match="temporal ensembling"):
         ChunkedConfig("dp", act_temporal_ensemble=0.01).validate()
+    with pytest.raises(ConfigError, match="device must be"):
+        ChunkedConfig("dp", device="tpu").validate()
     with pytest.raises(ConfigError, match="mode must be one of"):
         ChunkedConfig("act", mode="frozenn").validate()
     with pytest.raises(ConfigError, match="not bc"):
