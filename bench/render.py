@@ -140,19 +140,16 @@ def main() -> None:
         else:
             print(json.dumps(measure(args.task, args.size, args.frames, args.repeats)))
         return
-    suites = [args.suite] if args.suite else ["cortexbench", "robomimic"]
-    if "cortexbench" in suites:
-        print(f"ms per {args.size}x{args.size} frame, corner2 (median of {args.frames} after 20 warm-up, "
-              f"interleaved, {args.repeats} repeats)")
-        print(f"{'task':34s} {'ours':>22s} {'MetaWorld default':>22s} {'ratio':>7s}")
-        ratios = _run_suite("cortexbench", args)
-        print(f"min ratio {min(ratios):.1f}x (target >= 5x): {'PASS' if min(ratios) >= 5 else 'FAIL'}\n")
-    if "robomimic" in suites:
-        print(f"ms per env step with 2 cameras at 84x84 (median of {min(args.frames, 100)} after 20 warm-up, "
-              f"interleaved, {args.repeats} repeats)")
-        print(f"{'task':34s} {'ours':>22s} {'robosuite default':>22s} {'ratio':>7s}")
-        ratios = _run_suite("robomimic", args)
-        print(f"min ratio {min(ratios):.1f}x (target >= 2.5x): {'PASS' if min(ratios) >= 2.5 else 'FAIL'}")
+    tables = {
+        "cortexbench": (f"ms per {args.size}x{args.size} frame, corner2", "MetaWorld default", args.frames, 5.0),
+        "robomimic": ("ms per env step with 2 cameras at 84x84", "robosuite default", min(args.frames, 100), 2.5),
+    }
+    for suite in [args.suite] if args.suite else list(tables):
+        title, peer, frames, target = tables[suite]
+        print(f"{title} (median of {frames} after 20 warm-up, interleaved, {args.repeats} repeats)")
+        print(f"{'task':34s} {'ours':>22s} {peer:>22s} {'ratio':>7s}")
+        ratios = _run_suite(suite, args)
+        print(f"min ratio {min(ratios):.1f}x (target >= {target:g}x): {'PASS' if min(ratios) >= target else 'FAIL'}\n")
 
 
 if __name__ == "__main__":

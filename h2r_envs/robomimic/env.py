@@ -67,16 +67,17 @@ _OSC_KEYS = ("type", "output_max", "output_min", "kp", "damping_ratio", "impedan
 
 
 def _quiet_robosuite() -> None:
-    """robosuite logs a warning per unused controller part and a note per config load; keep errors."""
-    logging.getLogger("robosuite_logs").setLevel(logging.ERROR)
+    """Import robosuite without its start-up notices (private macro file, optional robot models,
+    mink IK) and keep only its errors afterwards (it warns per unused controller part)."""
+    if "robosuite" not in __import__("sys").modules:
+        logging.disable(logging.WARNING)
+        try:
+            import robosuite  # noqa: F401
+        finally:
+            logging.disable(logging.NOTSET)
     from robosuite.utils.log_utils import ROBOSUITE_DEFAULT_LOGGER
 
     ROBOSUITE_DEFAULT_LOGGER.setLevel(logging.ERROR)
-
-
-@contextlib.contextmanager
-def _quiet_info():
-    yield
 
 
 def controller_config() -> dict:
@@ -84,8 +85,7 @@ def controller_config() -> dict:
     _quiet_robosuite()
     from robosuite.controllers import load_composite_controller_config
 
-    with _quiet_info():
-        cfg = load_composite_controller_config(controller="BASIC")
+    cfg = load_composite_controller_config(controller="BASIC")
     arm = cfg["body_parts"]["right"]
     arm.update(OSC_POSE)
     arm["input_type"], arm["input_ref_frame"] = "delta", "base"
