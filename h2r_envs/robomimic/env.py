@@ -288,8 +288,8 @@ class RobomimicEnv(H2REnv):
         success = bool(rs._check_success())
         grasped = bool(rs._check_grasp(gripper=self._gripper, object_geoms=self._object_geoms()))
         height = self.object_pos()[2] - self._start_z  # above where the object was placed
-        if self.task == "Lift":
-            subgoals = {"grasped": grasped, "lifted": bool(height > 0.01)}
+        if self.task == "Lift":  # the cube rests ~2 cm above the table; success is 4 cm
+            subgoals = {"grasped": grasped, "lifted": bool(self.object_pos()[2] - rs.table_offset[2] > 0.03)}
         elif self.task == "MoveCan":
             subgoals = {"grasped": grasped, "can_picked": bool(grasped and height > 0.05)}
         else:

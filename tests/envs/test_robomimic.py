@@ -101,7 +101,7 @@ def test_expert_solves_the_first_seeds(task):
             if info["is_success"] or trunc:
                 break
         assert info["is_success"], f"{task} expert failed on seed {seed}"
-    assert seen["grasped"]
+    assert seen["grasped"] and all(seen.values()), seen  # every subgoal passed on the way to success
     env.close()
 
 
