@@ -182,19 +182,15 @@ class RobomimicEnv(H2REnv):
         self.task = task
         with seeded_global_numpy(0):  # robosuite draws model details (Lift's cube size) at load time
             self._rs = make_robosuite(task)
-            self._rs.reset()
-        self._model, self._data = self._rs.sim.model._model, self._rs.sim.data._data
-        self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
-        self._scene_lighting = SceneLighting(self._model, self._data)
-        robot = self._rs.robots[0]
-        self._gripper = robot.gripper
-        self._start_z = float(self.object_pos()[2])
+            self._obs = self._rs.reset()
+        self._cameras = None
+        self._bind_model()
+        self.mark_episode_start()
         state_dim = len(self._state_vector())
         # eef position (m, world), quaternion, finger joints (m): bounds well outside what the arm reaches
         self._pos_lo = np.array([-3.0] * 3 + [-1.0] * 4 + [-0.1] * 2, np.float32)
         self._build_spaces(7, spaces.Box(self._pos_lo, -self._pos_lo, dtype=np.float32),
                            spaces.Box(-np.inf, np.inf, (state_dim,), np.float32))
-        self._obs: dict[str, np.ndarray] = {}
 
     @property
     def robosuite_env(self):
@@ -219,11 +215,16 @@ class RobomimicEnv(H2REnv):
         rs = self._rs
         rs.reset_from_xml_string(rs.edit_model_xml(xml))
         rs.sim.reset()
-        self._cameras.close()
-        self._model, self._data = rs.sim.model._model, rs.sim.data._data
+        self._bind_model()
+
+    def _bind_model(self) -> None:
+        """(Re)build what lives on robosuite's compiled model: our cameras, the lights, the gripper."""
+        if self._cameras is not None:
+            self._cameras.close()
+        self._model, self._data = self._rs.sim.model._model, self._rs.sim.data._data
         self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
         self._scene_lighting = SceneLighting(self._model, self._data)
-        self._gripper = rs.robots[0].gripper
+        self._gripper = self._rs.robots[0].gripper
 
     def set_flat_state(self, state: np.ndarray, *, reset_controllers: bool = False) -> None:
         """Set robosuite's flattened MuJoCo state ``[time, qpos, qvel]`` and refresh the observations.
@@ -287,9 +288,10 @@ class RobomimicEnv(H2REnv):
         rs = self._rs
         success = bool(rs._check_success())
         grasped = bool(rs._check_grasp(gripper=self._gripper, object_geoms=self._object_geoms()))
-        height = self.object_pos()[2] - self._start_z  # above where the object was placed
+        z = float(self.object_pos()[2])
+        height = z - self._start_z  # above where the object was placed
         if self.task == "Lift":  # the cube rests ~2 cm above the table; success is 4 cm
-            subgoals = {"grasped": grasped, "lifted": bool(self.object_pos()[2] - rs.table_offset[2] > 0.03)}
+            subgoals = {"grasped": grasped, "lifted": bool(z - rs.table_offset[2] > 0.03)}
         elif self.task == "MoveCan":
             subgoals = {"grasped": grasped, "can_picked": bool(grasped and height > 0.05)}
         else:
@@ -308,7 +310,7 @@ class RobomimicEnv(H2REnv):
         return int(sum(w.number for w in self._data.warning))
 
     def _state_vector(self) -> np.ndarray:
-        o = self._rs._get_observations(force_update=True) if not getattr(self, "_obs", None) else self._obs
+        o = self._obs
         return np.concatenate([o["object-state"], o["robot0_proprio-state"]]).astype(np.float32)
 
     def privileged_state(self) -> np.ndarray:
