@@ -74,7 +74,7 @@ def measure_robomimic(env_id: str, frames: int, repeats: int) -> dict:
     import gymnasium as gym
 
     import h2r_envs
-    from h2r_envs.robomimic.env import ROBOSUITE_KWARGS, make_robosuite, seeded_global_numpy
+    from h2r_envs.robomimic.robosuite_setup import ROBOSUITE_KWARGS, make_robosuite, seeded_global_numpy
 
     spec = h2r_envs.get_spec(env_id)
     ours = gym.make(env_id, cameras=("agentview", "robot0_eye_in_hand"), image_size=84)

@@ -105,8 +105,10 @@ def main() -> None:
     import encoders
     from h2r_eval.data import DemoStore
     from h2r_eval.features import FeatureCache
-    from h2r_eval.policies.chunked import ChunkedConfig, train_chunked
-    from h2r_eval.rollout import EVAL_SEED_BASE, eval_seeds, evaluate
+    from h2r_eval.policies.base import TrainContext
+    from h2r_eval.policies.dp import SPEC as DP
+    from h2r_eval.policies.dp import DPConfig
+    from h2r_eval.rollout import EVAL_SEED_BASE, EvalSettings, eval_seeds, evaluate
 
     env_id, cam, size = "h2r/PushT-PushT-v0", "top", args.size
     enc = encoders.make(args.encoder, input_size=size)
@@ -115,7 +117,7 @@ def main() -> None:
                                                          progress=False)
         eps = FeatureCache(Path(tmp) / "features").demo_features(enc, demos, (cam,), demos.successful_seeds(),
                                                                  progress=False)
-    actor, _ = train_chunked(eps, ChunkedConfig("dp", epochs=3), seed=0, cameras=(cam,), progress=False)
+    actor = DP.train(eps, DPConfig(epochs=3), 0, TrainContext(cameras=(cam,), progress=False))
     policy = actor.policy
     seeds = eval_seeds(args.episodes)
 
@@ -135,8 +137,9 @@ def main() -> None:
             torch.manual_seed(0)
             t0 = time.perf_counter()
             if which == "ours":
-                recs, timings, _ = evaluate(env_id, enc, actor, seeds, cameras=(cam,), image_size=size,
-                                            n_envs=args.envs, progress=False)
+                result = evaluate(env_id, enc, actor, seeds, EvalSettings(cameras=(cam,), image_size=size,
+                                                                          n_envs=args.envs), progress=False)
+                recs, timings = result.episodes, result.timings
                 wall = time.perf_counter() - t0
                 parts = {"render": timings.render, "encode": timings.encode, "policy": timings.policy}
                 success = np.mean([r["success"] for r in recs])

@@ -24,7 +24,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 import torch
 from torch import nn
 
@@ -67,8 +66,8 @@ def main() -> None:
     import encoders
     from h2r_eval.data import DemoStore
     from h2r_eval.features import FeatureCache
-    from h2r_eval.policies.chunked import (ChunkedConfig, TrainingFrames, _norms, input_features, instantiate,
-                                           lerobot_config)
+    from h2r_eval.policies.chunked import TrainingFrames, demo_norms, input_features, instantiate, lerobot_config
+    from h2r_eval.policies.dp import DPConfig
 
     env_id, cam, size = "h2r/PushT-PushT-v0", "top", 96
     with tempfile.TemporaryDirectory() as tmp:
@@ -76,9 +75,9 @@ def main() -> None:
                                                          image_size=size, progress=False)
         eps = [demos.episode(s) for s in demos.successful_seeds()]
         frames = sum(len(e.actions) for e in eps)
-        cfg = ChunkedConfig("dp", batch_size=args.batch)
+        cfg = DPConfig(batch_size=args.batch)
         print(f"DP training steps/s, batch {args.batch}, PushT {len(eps)} demos ({frames} frames, {size}px), "
-              f"n_obs_steps {cfg.dp_obs_steps}; median of {args.repeats} alternating repeats")
+              f"n_obs_steps {cfg.obs_steps}; median of {args.repeats} alternating repeats")
         print(f"{'encoder':28s} {'ours (cached)':>14s} {'peer (pixels)':>14s} {'ratio':>8s}  cache fill (one-off)")
         for item in args.encoders.split(","):
             name, input_size = item.split(":")
@@ -90,13 +89,13 @@ def main() -> None:
             pix_eps = [{"pixels": {cam: e.pixels[cam]}, "agent_pos": e.agent_pos, "actions": e.actions} for e in eps]
 
             # ours: DP on cached features
-            ours_data = TrainingFrames(feat_eps, cfg, _norms(feat_eps))
+            ours_data = TrainingFrames(feat_eps, cfg, demo_norms(feat_eps))
             torch.manual_seed(0)
             ours = instantiate(cfg, lerobot_config(cfg, input_features(
                 cfg, state_dim=2, cameras=(cam,), feat_dim=enc.dim), 2))
             # peer: the same DP on pixels, the frozen encoder as its rgb_encoder
-            peer_cfg = ChunkedConfig("dp", batch_size=args.batch, mode="finetune")
-            peer_data = TrainingFrames(pix_eps, peer_cfg, _norms(pix_eps))
+            peer_cfg = DPConfig(batch_size=args.batch, mode="finetune")
+            peer_data = TrainingFrames(pix_eps, peer_cfg, demo_norms(pix_eps))
             torch.manual_seed(0)
             peer = instantiate(cfg, lerobot_config(peer_cfg, input_features(
                 peer_cfg, state_dim=2, cameras=(cam,), image_size=size), 2, enc.dim))

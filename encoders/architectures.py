@@ -16,7 +16,7 @@ import torch
 from torch import nn
 
 from encoders.base import TimmViTEncoder, TorchImageEncoder
-from h2r_envs.errors import ConfigError
+from h2r_base.errors import ConfigError
 
 TORCHVISION_RESNETS = ("resnet18", "resnet34", "resnet50")
 
@@ -24,10 +24,10 @@ TORCHVISION_RESNETS = ("resnet18", "resnet34", "resnet50")
 class TorchvisionResNetEncoder(TorchImageEncoder):
     """A torchvision ResNet whose ``fc`` is ``Identity`` (R3M's ``convnet``)."""
 
-    def _features(self, x):
+    def forward_pooled(self, x):
         return self.model(x)
 
-    def _tokens(self, x):
+    def forward_tokens(self, x):
         m = self.model
         x = m.maxpool(m.relu(m.bn1(m.conv1(x))))
         x = m.layer4(m.layer3(m.layer2(m.layer1(x))))

@@ -1,4 +1,9 @@
-"""The :class:`Encoder` interface every frozen visual encoder implements (DESIGN.md section 4)."""
+"""The :class:`Encoder` interface every frozen visual encoder implements: pixels in, features out.
+
+``encode(images)`` maps uint8 ``(B, H, W, 3)`` frames to pooled features ``(B, D)`` and ``tokens(images)``
+to spatial tokens ``(B, N, D)``; ``fingerprint`` (sha256 of weights and preprocessing) keys every
+cache of an encoder's outputs.
+"""
 
 from __future__ import annotations
 
@@ -77,8 +82,13 @@ class Encoder(ABC):
 class TorchImageEncoder(Encoder):
     """An encoder around a torch module: resize + normalise, then the module, under inference mode.
 
-    Subclasses implement :meth:`_features` (pooled) and optionally :meth:`_tokens` on preprocessed
-    float input ``(B, 3, S, S)``.
+    Subclasses implement :meth:`forward_pooled` and optionally :meth:`forward_tokens` on preprocessed
+    float input ``(B, 3, S, S)``; both are differentiable, so a policy that fine-tunes the network
+    calls them (after :meth:`preprocess_float`) inside its own forward pass.
+
+    Attributes:
+        model: The torch module (frozen: eval mode, no gradients).
+        device: Where it runs.
     """
 
     def __init__(
@@ -142,42 +152,45 @@ class TorchImageEncoder(Encoder):
             x = x[..., top : top + s, left : left + s]
         elif x.shape[-2:] != (s, s):
             x = F.interpolate(x, size=(s, s), mode="bilinear", antialias=True, align_corners=False)
-        return (x - self._mean) / self._std
+        # the constants follow the input (a fine-tuned copy of the network may live on another device)
+        return (x - self._mean.to(x.device)) / self._std.to(x.device)
 
     def encode(self, images, *, state=None) -> torch.Tensor:
         with torch.inference_mode():
-            return self._features(self.preprocess(images)).float().cpu()
+            return self.forward_pooled(self.preprocess(images)).float().cpu()
 
     def tokens(self, images) -> torch.Tensor:
         with torch.inference_mode():
-            return self._tokens(self.preprocess(images)).float().cpu()
+            return self.forward_tokens(self.preprocess(images)).float().cpu()
 
     @abstractmethod
-    def _features(self, x: torch.Tensor) -> torch.Tensor: ...
+    def forward_pooled(self, x: torch.Tensor) -> torch.Tensor:
+        """Pooled features ``(B, D)`` of preprocessed input ``(B, 3, S, S)`` (with gradients if enabled)."""
 
-    def _tokens(self, x: torch.Tensor) -> torch.Tensor:
+    def forward_tokens(self, x: torch.Tensor) -> torch.Tensor:
+        """Spatial tokens ``(B, N, D)`` of preprocessed input ``(B, 3, S, S)``."""
         raise NotImplementedError(f"{self.name} has no spatial tokens")
 
 
 class TimmViTEncoder(TorchImageEncoder):
     """A timm VisionTransformer: ``cls`` (final-norm CLS token), ``mean`` (mean of patch tokens)."""
 
-    def _features(self, x):
+    def forward_pooled(self, x):
         tokens = self.model.forward_features(x)
         if self.pooling == "mean":
             return tokens[:, self.model.num_prefix_tokens :].mean(dim=1)
         return tokens[:, 0]
 
-    def _tokens(self, x):
+    def forward_tokens(self, x):
         return self.model.forward_features(x)[:, self.model.num_prefix_tokens :]
 
 
 class TimmConvEncoder(TorchImageEncoder):
     """A timm CNN (ResNet): global average pool of the last feature map; tokens are its cells."""
 
-    def _features(self, x):
+    def forward_pooled(self, x):
         return self.model.forward_features(x).mean(dim=(2, 3))
 
-    def _tokens(self, x):
+    def forward_tokens(self, x):
         fmap = self.model.forward_features(x)
         return fmap.flatten(2).transpose(1, 2)

@@ -3,8 +3,9 @@
 A card names the network (``architecture`` + ``arch_kwargs``), the checkpoint ``format`` (see
 :mod:`encoders.formats`), preprocessing (``input_size``, optional ``resize`` before a centre crop,
 ``mean``/``std``), ``pooling`` (``cls`` or ``mean`` for ViTs, ``avg`` for ResNets), where the weights
-come from (``source``, ``sha256`` when the publisher lists one) and which rows of the paper's tables
-(``../shared/paper/tables.json``) the encoder fills (``paper_rows = [[table, row], ...]``).
+come from (``source``, ``sha256`` when the publisher lists one) and which rows of the H2R paper's
+tables the encoder fills (``paper_rows = [[table id, row label], ...]``, the ids and labels of the
+paper's tables data).
 
 Weights live at ``$H2R_HOME/weights/<weights_file>``; ``$H2R_WEIGHTS`` points elsewhere.
 """
@@ -12,14 +13,15 @@ Weights live at ``$H2R_HOME/weights/<weights_file>``; ``$H2R_WEIGHTS`` points el
 from __future__ import annotations
 
 import os
-import tomllib
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 from encoders.base import IMAGENET_MEAN, IMAGENET_STD
-from h2r_envs.errors import ConfigError
+from h2r_base.errors import ConfigError
+from h2r_base.plugins import declarations_in, read_toml
+from h2r_base.storage import h2r_home
 
 ZOO_DIR = Path(__file__).parent / "zoo"
 STATUSES = ("ok", "unsupported")
@@ -55,8 +57,6 @@ class Card:
         root = os.environ.get("H2R_WEIGHTS")
         if root:
             return Path(root) / self.weights_file
-        from h2r_eval.storage import h2r_home
-
         return h2r_home() / "weights" / self.weights_file
 
 
@@ -67,10 +67,7 @@ def load_card(path: str | Path) -> Card:
         ConfigError: unreadable TOML, unknown or missing fields.
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as err:
-        raise ConfigError(f"card {path}: {err}") from None
+    data = read_toml(path, what="card")
     known = set(Card.__dataclass_fields__) - {"path"}
     unknown = sorted(set(data) - known)
     if unknown:
@@ -90,11 +87,5 @@ def load_card(path: str | Path) -> Card:
 
 @lru_cache(maxsize=1)
 def zoo_cards() -> dict[str, Card]:
-    """Every card under ``encoders/zoo/``, by name."""
-    cards = {}
-    for p in sorted(ZOO_DIR.glob("*.toml")):
-        card = load_card(p)
-        if card.name != p.stem:
-            raise ConfigError(f"card {p}: name '{card.name}' must match the file name")
-        cards[card.name] = card
-    return cards
+    """Every card under ``encoders/zoo/``, by name (the file name)."""
+    return declarations_in(ZOO_DIR, load_card, lambda card: card.name, what="card")

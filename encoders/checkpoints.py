@@ -22,7 +22,8 @@ from typing import Any
 
 import torch
 
-from h2r_envs.errors import H2RError
+from h2r_base.errors import H2RError
+from h2r_base.storage import atomic_write_json, file_sha256, h2r_home
 
 #: The only non-container globals a checkpoint may reference.
 SAFE_GLOBALS = (argparse.Namespace,)
@@ -69,8 +70,6 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
 
 
 def sha256_registry_path() -> Path:
-    from h2r_eval.storage import h2r_home
-
     return h2r_home() / "weights" / "sha256.json"
 
 
@@ -80,8 +79,6 @@ def _read_registry() -> dict[str, str]:
 
 
 def _record(path: Path, digest: str, known: dict[str, str]) -> None:
-    from h2r_eval.storage import atomic_write_json
-
     known[str(path.resolve())] = digest
     atomic_write_json(sha256_registry_path(), known)
 
@@ -89,8 +86,6 @@ def _record(path: Path, digest: str, known: dict[str, str]) -> None:
 def record_sha256(path: str | Path) -> str:
     """Record the sha256 of a file this harness wrote itself (pre-training output), so later loads are
     checked against it without a first-load warning."""
-    from h2r_eval.storage import file_sha256
-
     path = Path(path)
     digest = file_sha256(path)
     _record(path, digest, _read_registry())
@@ -103,8 +98,6 @@ def verify_sha256(path: str | Path, expected: str | None, *, label: str) -> str:
     Returns:
         The file's sha256.
     """
-    from h2r_eval.storage import file_sha256
-
     path = Path(path)
     digest = file_sha256(path)
     if expected:

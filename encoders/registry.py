@@ -12,7 +12,7 @@ from pathlib import Path
 from encoders.base import Encoder
 from encoders.cards import Card, load_card, zoo_cards
 from encoders.checkpoints import CheckpointError, load_strict, read_checkpoint, verify_sha256
-from h2r_envs.errors import ConfigError, UnknownNameError
+from h2r_base.errors import ConfigError, UnknownNameError
 
 
 @dataclass(frozen=True)

@@ -1,28 +1,5 @@
-"""The project's exception hierarchy: one root, :class:`H2RError`, that the CLI turns into one line."""
+"""The project's errors, importable from ``h2r_envs`` as before (they live in :mod:`h2r_base.errors`)."""
 
-from __future__ import annotations
+from h2r_base.errors import ConfigError, H2RError, InvalidActionError, UnknownNameError
 
-import difflib
-from collections.abc import Iterable
-
-
-class H2RError(Exception):
-    """Root of every error this project raises on purpose."""
-
-
-class UnknownNameError(H2RError):
-    """A name (env id, encoder, policy, suite, preset, ...) that is not registered."""
-
-    def __init__(self, kind: str, name: str, choices: Iterable[str]):
-        self.kind, self.name, self.choices = kind, name, sorted(choices)
-        close = difflib.get_close_matches(name, self.choices, n=1, cutoff=0.4)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        super().__init__(f"unknown {kind} '{name}'{hint} (valid: {', '.join(self.choices)})")
-
-
-class InvalidActionError(H2RError, ValueError):
-    """An action of the wrong shape or with non-finite entries."""
-
-
-class ConfigError(H2RError, ValueError):
-    """An option value that cannot be used (bad range, wrong type, missing file)."""
+__all__ = ["ConfigError", "H2RError", "InvalidActionError", "UnknownNameError"]

@@ -7,7 +7,9 @@ Layout under ``$H2R_HOME/demos/``::
     <env-id>/<key>/episode_000003.npz  one episode (np.savez_compressed, lossless)
 
 ``key`` hashes everything but the seeds, so asking for more demos reuses the ones already there and a
-killed recording resumes at the first missing seed. Each episode file holds, for ``T`` steps,
+killed recording resumes at the first missing seed. :class:`Episode` is the one reader and writer of
+the episode file; :class:`DemoSet` the one writer of an entry's index (recording and importing both
+go through it). Each episode file holds, for ``T`` steps,
 ``pixels/<camera>`` uint8 ``(T, S, S, 3)`` (the observation *before* each action), ``agent_pos``
 ``(T, n)``, ``state`` ``(T, d)``, ``actions`` ``(T, a)``, ``rewards`` ``(T,)``, ``success`` ``(T,)``
 (``info["is_success"]`` after each action), ``subgoals`` ``(T, k)`` and ``physics_warnings`` ``(T,)``.
@@ -21,9 +23,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm.auto import tqdm
 
-from h2r_eval.storage import atomic_save_npz, atomic_write_json, config_hash, file_sha256, h2r_home
+from h2r_base.progress import progress_bar
+from h2r_base.storage import atomic_save_npz, atomic_write_json, config_hash, file_sha256, h2r_home
+from h2r_envs.experts import run_expert
 
 STORE_VERSION = 1
 
@@ -96,6 +99,23 @@ class DemoSet:
     seeds: list[int]
     index: dict[str, dict[str, Any]]
 
+    @classmethod
+    def open(cls, directory: Path, meta: dict[str, Any], seeds: list[int] | None = None) -> DemoSet:
+        """The entry at ``directory`` (created, with ``meta.json``, if new) and its index so far."""
+        directory.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(directory / "meta.json", meta)
+        path = directory / "index.json"
+        index = json.loads(path.read_text()) if path.exists() else {}
+        return cls(meta["env_id"], directory, meta, list(seeds or []), index)
+
+    @classmethod
+    def from_directory(cls, directory: Path) -> DemoSet:
+        """An existing entry with every indexed seed."""
+        meta = json.loads((Path(directory) / "meta.json").read_text())
+        index_path = Path(directory) / "index.json"
+        index = json.loads(index_path.read_text()) if index_path.exists() else {}
+        return cls(meta["env_id"], Path(directory), meta, sorted(int(s) for s in index), index)
+
     def episode_path(self, seed: int) -> Path:
         return self.directory / f"episode_{seed:06d}.npz"
 
@@ -106,6 +126,23 @@ class DemoSet:
         """Yields every episode in seed order (loaded lazily, one at a time)."""
         for seed in self.seeds:
             yield self.episode(seed)
+
+    def write(self, seed: int, episode: Episode, **details: Any) -> None:
+        """Store ``episode`` as seed ``seed`` (file, then index entry with ``details``), atomically."""
+        path = self.episode_path(seed)
+        atomic_save_npz(path, episode.arrays())
+        self.index[str(seed)] = {"sha256": file_sha256(path), "length": len(episode), "success": episode.succeeded,
+                                 **details}
+        atomic_write_json(self.directory / "index.json", self.index)
+
+    def adopt_unindexed(self, seed: int) -> bool:
+        """Index an episode file written before a kill (file renamed, index not yet updated)."""
+        path = self.episode_path(seed)
+        if not path.exists():
+            return False
+        ep = Episode.from_file(path)
+        self.index[str(seed)] = {"sha256": file_sha256(path), "length": len(ep), "success": ep.succeeded}
+        return True
 
     def successful_seeds(self) -> list[int]:
         return [s for s in self.seeds if self.index[str(s)]["success"]]
@@ -122,21 +159,18 @@ class DemoStore:
     def __init__(self, root: Path | None = None):
         self.root = Path(root) if root is not None else h2r_home() / "demos"
 
-    def _meta(self, env_id: str, cameras: tuple[str, ...], image_size: int, lighting: str) -> dict[str, Any]:
-        from h2r_envs import experts
-
-        expert = experts.make(env_id)
-        return {
-            "store_version": STORE_VERSION,
-            "env_id": env_id,
-            "cameras": list(cameras),
-            "image_size": int(image_size),
-            "lighting": lighting,
-            "expert": f"{type(expert).__name__}/{expert.version}",
-        }
+    def meta(self, env_id: str, cameras: tuple[str, ...], image_size: int, lighting: str, made_by: str,
+             **extra: Any) -> dict[str, Any]:
+        """The key of an entry: what its episodes were made with (``made_by``: the expert, or the import)."""
+        return {"store_version": STORE_VERSION, "env_id": env_id, "cameras": list(cameras),
+                "image_size": int(image_size), "lighting": lighting, "expert": made_by, **extra}
 
     def directory(self, meta: dict[str, Any]) -> Path:
         return self.root / meta["env_id"].replace("/", "__") / config_hash(meta)
+
+    def open(self, meta: dict[str, Any], seeds: list[int] | None = None) -> DemoSet:
+        """The entry keyed by ``meta`` (see :meth:`DemoSet.open`)."""
+        return DemoSet.open(self.directory(meta), meta, seeds)
 
     def record(
         self,
@@ -158,76 +192,46 @@ class DemoStore:
 
         from h2r_envs import experts
 
-        meta = self._meta(env_id, tuple(cameras), image_size, lighting)
-        directory = self.directory(meta)
-        directory.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(directory / "meta.json", meta)
-        index = self._read_index(directory)
-        demo_set = DemoSet(env_id, directory, meta, list(seeds), index)
-        missing = []
-        for seed in seeds:
-            if str(seed) in index:
-                continue
-            path = demo_set.episode_path(seed)
-            if path.exists():  # written before a kill, index not yet updated
-                ep = Episode.from_file(path)
-                index[str(seed)] = {"sha256": file_sha256(path), "length": len(ep), "success": ep.succeeded}
-            else:
-                missing.append(seed)
+        expert = experts.make(env_id)
+        demo_set = self.open(self.meta(env_id, tuple(cameras), image_size, lighting,
+                                       f"{type(expert).__name__}/{expert.version}"), list(seeds))
+        missing = [s for s in seeds if str(s) not in demo_set.index and not demo_set.adopt_unindexed(s)]
         expert_steps = 0
         if missing:
             kwargs = {"cameras": tuple(cameras), "image_size": image_size, "lighting": lighting}
             if max_episode_steps is not None:
                 kwargs["max_episode_steps"] = max_episode_steps
             env = gym.make(env_id, **kwargs)
-            expert = experts.make(env_id)
             try:
-                bar = tqdm(missing, desc=f"demos {env_id}", unit="ep", disable=not progress, leave=False)
-                for seed in bar:
+                for seed in progress_bar(missing, desc=f"demos {env_id}", unit="ep", enabled=progress):
                     episode = record_episode(env, expert, seed)
                     expert_steps += len(episode)
-                    path = demo_set.episode_path(seed)
-                    atomic_save_npz(path, episode.arrays())
-                    index[str(seed)] = {"sha256": file_sha256(path), "length": len(episode), "success": episode.succeeded}
-                    atomic_write_json(directory / "index.json", index)
+                    demo_set.write(seed, episode)
             finally:
                 env.close()
-        atomic_write_json(directory / "index.json", index)
+        atomic_write_json(demo_set.directory / "index.json", demo_set.index)
         return demo_set, expert_steps
-
-    @staticmethod
-    def _read_index(directory: Path) -> dict[str, dict[str, Any]]:
-        path = directory / "index.json"
-        return json.loads(path.read_text()) if path.exists() else {}
 
 
 def record_episode(env, expert, seed: int) -> Episode:
-    """Run ``expert`` on ``env`` from ``reset(seed=seed)`` until success or truncation.
+    """One expert episode from ``reset(seed=seed)`` (see :func:`h2r_envs.experts.run_expert`).
 
-    The expert acts only through ``env.step``; each step's observation (before the action), the
-    privileged state and the outcome are kept.
+    Each step's observation (before the action), the privileged state and the outcome are kept.
     """
-    obs, info = env.reset(seed=seed)
-    expert.reset(env)
-    base = env.unwrapped
-    cams = base.cameras
+    cams = env.unwrapped.cameras
     frames: dict[str, list[np.ndarray]] = {c: [] for c in cams}
     agent_pos, states, actions, rewards, success, subgoals, warnings = [], [], [], [], [], [], []
-    names = tuple(info["subgoals"])
-    while True:
+    names = env.unwrapped.task_spec.subgoals
+    for step in run_expert(env, expert, seed):
         for c in cams:
-            frames[c].append(obs["pixels"][c])
-        agent_pos.append(obs["agent_pos"])
-        states.append(base.privileged_state())
-        action = expert(obs, info)
-        obs, reward, terminated, truncated, info = env.step(action)
-        actions.append(np.asarray(action, np.float32))
-        rewards.append(reward)
-        success.append(info["is_success"])
-        subgoals.append([info["subgoals"][n] for n in names])
-        warnings.append(info["physics_warnings"])
-        if info["is_success"] or terminated or truncated:
-            break
+            frames[c].append(step.obs["pixels"][c])
+        agent_pos.append(step.obs["agent_pos"])
+        states.append(step.state)
+        actions.append(step.action)
+        rewards.append(step.reward)
+        success.append(step.info["is_success"])
+        subgoals.append([step.info["subgoals"][n] for n in names])
+        warnings.append(step.info["physics_warnings"])
     return Episode(
         seed=seed,
         pixels={c: np.stack(v) for c, v in frames.items()},

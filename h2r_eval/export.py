@@ -5,10 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from tqdm.auto import tqdm
 
+from h2r_base.errors import ConfigError
+from h2r_base.progress import progress_bar
 from h2r_eval.data import DemoSet
-from h2r_envs.errors import ConfigError
 
 
 def lerobot_features(demo_set: DemoSet, first) -> dict:
@@ -35,8 +35,9 @@ def export_lerobot(demo_set: DemoSet, root: Path, *, repo_id: str | None = None,
     Returns:
         The finalised ``LeRobotDataset``.
     """
-    from h2r_envs import get_spec
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from h2r_envs import get_spec
 
     root = Path(root)
     if root.exists():
@@ -53,7 +54,7 @@ def export_lerobot(demo_set: DemoSet, root: Path, *, repo_id: str | None = None,
         root=root,
         use_videos=False,
     )
-    for ep in tqdm(demo_set.episodes(), total=len(seeds), desc="export", unit="ep", disable=not progress):
+    for ep in progress_bar(demo_set.episodes(), total=len(seeds), desc="export", unit="ep", enabled=progress):
         for t in range(len(ep)):
             frame = {f"observation.images.{c}": v[t] for c, v in ep.pixels.items()}
             frame.update(

@@ -1,7 +1,7 @@
 """The feature cache: frozen-encoder outputs for every demo frame, computed once.
 
-A cache entry is keyed as DESIGN.md section 4 says: encoder fingerprint, dataset (the episode file's
-sha256), camera, image size, output (``pooled`` or ``tokens``) and augmentation (``none``). Files live
+A cache entry is keyed by everything its values depend on: encoder fingerprint, dataset (the episode
+file's sha256), camera, image size, output (``pooled`` or ``tokens``) and augmentation (``none``). Files live
 at ``$H2R_HOME/features/<encoder>/<camera>-<size>-<output>-<augmentation>/<episode>.npy``; a second
 run with the same inputs loads them and encodes nothing.
 """
@@ -11,11 +11,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from encoders.base import Encoder
+from h2r_base.progress import progress_bar
+from h2r_base.storage import atomic_save_npy, h2r_home
 from h2r_eval.data import DemoSet, Episode
-from h2r_eval.storage import atomic_save_npy, h2r_home
 
 ENCODE_BATCH = 64
 
@@ -61,7 +61,7 @@ class FeatureCache:
         if output == "tokens" and not encoder.needs_pixels:
             raise ValueError(f"{encoder.name} has no spatial tokens")
         out = []
-        for seed in tqdm(seeds, desc=f"features {encoder.name}", unit="ep", disable=not progress, leave=False):
+        for seed in progress_bar(seeds, desc=f"features {encoder.name}", unit="ep", enabled=progress):
             ep = demo_set.episode(seed)
             per_cam = {cam: self.episode_features(encoder, ep, cam, image_size, output) for cam in views}
             item = {"agent_pos": ep.agent_pos, "actions": ep.actions}

@@ -1,4 +1,10 @@
-"""The main job: demos -> features -> policy -> seeded evaluation -> result file (DESIGN.md section 6)."""
+"""The main job, one encoder at a time: demos -> encoder outputs -> policy -> seeded evaluation -> result file.
+
+:func:`run` validates the request, resolves the protocol of every task (preset + the task's own
+overrides + the policy's settings), then for each task and training seed that the result file does
+not hold yet: records (or reuses) expert demos, encodes them (or reuses the feature cache), trains
+the policy, evaluates it on the shared evaluation seeds and saves the cell.
+"""
 
 from __future__ import annotations
 
@@ -9,15 +15,17 @@ from typing import Any
 
 import numpy as np
 
-from h2r_eval.data import DemoStore
+from h2r_base.errors import ConfigError, UnknownNameError
+from h2r_envs.core import check_choice
+from h2r_envs.lighting import LIGHTING_MODES
+from h2r_envs.specs import TaskSpec, suite_specs
+from h2r_eval.data import DemoSet, DemoStore
 from h2r_eval.features import FeatureCache
-from h2r_eval.policies import check_policy
+from h2r_eval.policies import get_policy
+from h2r_eval.policies.base import Actor, PolicyConfig, PolicySpec, TrainContext
 from h2r_eval.presets import Preset
 from h2r_eval.results import RESULTS_DIR, RunRecord, asset_hash, package_versions
-from h2r_eval.rollout import eval_seeds, evaluate
-from h2r_envs.core import LIGHTING_MODES, check_choice
-from h2r_envs.errors import ConfigError
-from h2r_envs.specs import TaskSpec, suite_specs
+from h2r_eval.rollout import EvalSettings, eval_seeds, evaluate
 
 
 @dataclass
@@ -34,9 +42,8 @@ class RunRequest:
     lighting: str = "default"
     end_on_success: bool = True
     checkpoint: str | None = None
-    mode: str = "frozen"
-    inputs: str = "pooled"
-    temporal_ensemble: float | None = None
+    policy_options: dict[str, Any] = field(default_factory=dict)
+    """Policy settings by field name (``--mode finetune`` is ``{"mode": "finetune"}``); applied last."""
     save_policies: Path | None = None
     results_dir: Path = RESULTS_DIR
     demo_store: DemoStore = field(default_factory=DemoStore)
@@ -46,140 +53,175 @@ class RunRequest:
     def specs(self) -> list[TaskSpec]:
         return suite_specs(self.suite, self.tasks)
 
+    def seeds(self) -> tuple[int, ...]:
+        return tuple(self.train_seeds) if self.train_seeds else self.preset.train_seeds
+
+    def policy_config(self, spec: TaskSpec) -> PolicyConfig:
+        """The policy's settings for one task: defaults, preset, task overrides, then the request's options."""
+        preset = self.preset.for_task(spec)
+        return get_policy(self.policy).make_config(*preset.policy_layers(self.policy), (self.policy_options, True))
+
     def validate(self) -> None:
-        """Check every name before any work starts (raises with the valid choices)."""
+        """Check every name and setting before any work starts (raises with the valid choices)."""
         import encoders
 
-        check_policy(self.policy)
+        get_policy(self.policy)
         check_choice("lighting", self.lighting, LIGHTING_MODES)
         if self.encoder not in encoders.names():
-            from h2r_envs.errors import UnknownNameError
-
             raise UnknownNameError("encoder", self.encoder, encoders.names())
-        for spec in self.specs():
+        specs = self.specs()
+        for spec in specs:
             for cam in self.cameras or ():
                 check_choice(f"camera of {spec.env_id}", cam, spec.cameras)
+            self.policy_config(spec)
+        sizes = {self.preset.for_task(s).encoder_input_size for s in specs}
+        if len(sizes) > 1:
+            raise ConfigError(f"the tasks of one run must share the encoder input size, got {sorted(sizes, key=str)}; "
+                              "run them separately")
         seeds = self.seeds()
         if not seeds or any(s < 0 for s in seeds):
             raise ConfigError(f"training seeds must be non-negative integers, got {list(seeds)}")
-        if self.policy == "bc":
-            if (self.mode, self.inputs, self.temporal_ensemble) != ("frozen", "pooled", None):
-                raise ConfigError("--mode, --inputs and --temporal-ensemble apply to --policy dp | act, not bc")
+
+
+@dataclass
+class TaskPlan:
+    """The resolved protocol of one task in a run."""
+
+    spec: TaskSpec
+    preset: Preset
+    policy_config: PolicyConfig
+    cameras: tuple[str, ...]
+    eval_seeds: list[int]
+    demo_seeds: list[int]
+
+
+class Run:
+    """The state of one run: the request, its encoder and policy, the per-task plans and the record."""
+
+    def __init__(self, request: RunRequest):
+        import encoders
+
+        request.validate()
+        self.request = request
+        self.policy: PolicySpec = get_policy(request.policy)
+        self.plans = [self._plan(spec) for spec in request.specs()]
+        self.encoder = encoders.make(request.encoder, request.checkpoint,
+                                     input_size=self.plans[0].preset.encoder_input_size)
+        if not self.encoder.needs_pixels and any(p.policy_config.reads != "features" for p in self.plans):
+            raise ConfigError(f"{request.encoder} reads no pixels: it has neither spatial tokens nor a network "
+                              f"to fine-tune")
+        self.record = RunRecord(self._config(), request.results_dir)
+        self.record.data["fingerprints"].update(
+            packages=package_versions([p.spec for p in self.plans]), assets={p.spec.env_id: asset_hash(p.spec) for p in self.plans},
+            encoder=self.encoder.describe())
+
+    def _plan(self, spec: TaskSpec) -> TaskPlan:
+        preset = self.request.preset.for_task(spec)
+        return TaskPlan(spec, preset, self.request.policy_config(spec), tuple(self.request.cameras or spec.default_cameras),
+                        eval_seeds(preset.n_eval_episodes), list(range(preset.n_demos)))
+
+    def _config(self) -> dict[str, Any]:
+        """What the result file's id hashes: everything the numbers depend on."""
+        r = self.request
+        by_task = {p.spec.env_id: p for p in self.plans}
+        return {
+            "encoder": r.encoder,
+            "encoder_fingerprint": self.encoder.fingerprint,
+            "suite": r.suite,
+            "policy": r.policy,
+            "preset": r.preset.name,
+            "tasks": list(by_task),
+            "train_seeds": list(r.seeds()),
+            "lighting": r.lighting,
+            "end_on_success": r.end_on_success,
+            "checkpoint_rule": "final",
+            "augmentation": "none",
+            "cameras": {k: list(p.cameras) for k, p in by_task.items()},
+            "preset_settings": {k: p.preset.as_dict() for k, p in by_task.items()},
+            "policy_settings": {k: p.policy_config.as_dict() for k, p in by_task.items()},
+            "eval_seeds": {k: p.eval_seeds for k, p in by_task.items()},
+            "demo_seeds": {k: p.demo_seeds for k, p in by_task.items()},
+        }
+
+    # --- the steps ---------------------------------------------------------------------------------
+    def demos(self, plan: TaskPlan) -> tuple[DemoSet, list[int]]:
+        """Record (or reuse) the task's expert demos; returns them and the seeds the expert solved."""
+        t0 = time.perf_counter()
+        demos, expert_steps = self.request.demo_store.record(
+            plan.spec.env_id, plan.demo_seeds, cameras=plan.cameras, image_size=plan.preset.image_size,
+            progress=self.request.progress)
+        good = demos.successful_seeds()
+        if not good:
+            raise ConfigError(f"the expert of {plan.spec.env_id} succeeded on none of the demo seeds")
+        self.record.count(expert_steps=expert_steps)
+        self.record.data["fingerprints"].setdefault("demos", {})[plan.spec.env_id] = demos.fingerprint
+        self.record.time(demos_s=time.perf_counter() - t0)
+        return demos, good
+
+    def training_episodes(self, plan: TaskPlan, demos: DemoSet, seeds: list[int]) -> list[dict]:
+        """The demo episodes in the form the policy reads: cached features or tokens, or raw pixels."""
+        t0 = time.perf_counter()
+        cache, reads = self.request.feature_cache, plan.policy_config.reads
+        before = cache.frames_encoded
+        if reads == "pixels":  # the encoder runs inside the policy
+            episodes = [{"pixels": {c: ep.pixels[c] for c in plan.cameras}, "agent_pos": ep.agent_pos,
+                         "actions": ep.actions} for ep in map(demos.episode, seeds)]
         else:
-            self.chunked_config()
+            episodes = cache.demo_features(self.encoder, demos, plan.cameras, seeds,
+                                           output="tokens" if reads == "tokens" else "pooled",
+                                           progress=self.request.progress)
+        self.record.count(frames_encoded=cache.frames_encoded - before)
+        self.record.time(features_s=time.perf_counter() - t0)
+        return episodes
 
-    def chunked_config(self):
-        """The DP / ACT settings of this run (validated)."""
-        from h2r_eval.policies.chunked import ChunkedConfig
+    def train(self, plan: TaskPlan, episodes: list[dict], seed: int) -> Actor:
+        context = TrainContext(encoder=self.encoder, cameras=plan.cameras, progress=self.request.progress,
+                               desc=f"train {self.policy.name} {plan.spec.task} seed {seed}")
+        actor = self.policy.train(episodes, plan.policy_config, seed, context)
+        if self.request.save_policies is not None:
+            actor.save(Path(self.request.save_policies) / self.record.id / f"{plan.spec.task}-seed{seed}")
+        return actor
 
-        return ChunkedConfig(self.policy, epochs=self.preset.for_suite(self.suite).chunked_epochs, mode=self.mode, inputs=self.inputs,
-                             act_temporal_ensemble=self.temporal_ensemble).validate()
+    def evaluate(self, plan: TaskPlan, actor: Actor, seed: int):
+        settings = EvalSettings(cameras=plan.cameras, image_size=plan.preset.image_size, lighting=self.request.lighting,
+                                max_episode_steps=plan.preset.max_episode_steps,
+                                end_on_success=self.request.end_on_success, n_envs=plan.preset.n_envs)
+        return evaluate(plan.spec.env_id, self.encoder, actor, plan.eval_seeds, settings,
+                        progress=self.request.progress, desc=f"eval {plan.spec.task} seed {seed}")
 
-    def seeds(self) -> tuple[int, ...]:
-        return tuple(self.train_seeds) if self.train_seeds else self.preset.train_seeds
+    def run_cell(self, plan: TaskPlan, episodes: list[dict], n_demos: int, seed: int) -> None:
+        """Train, evaluate and save one (task, training seed) cell."""
+        t0 = time.perf_counter()
+        actor = self.train(plan, episodes, seed)
+        t1 = time.perf_counter()
+        result = self.evaluate(plan, actor, seed)
+        t2 = time.perf_counter()
+        self.record.add_cell(plan.spec.env_id, seed, {
+            "demos_used": n_demos,
+            "final_train_loss": actor.losses[-1] if actor.losses else None,
+            "success_rate": float(np.mean([e["success"] for e in result.episodes])),
+            "episodes": result.episodes,
+            "timings": {"train_s": round(t1 - t0, 3), "eval_s": round(t2 - t1, 3), **result.timings.as_dict()},
+        })
+        self.record.count(eval_frames_encoded=result.frames_encoded)
+        self.record.time(train_s=t1 - t0, eval_s=t2 - t1)
+        self.record.save()
 
 
 def run(request: RunRequest) -> RunRecord:
     """Run (or resume) one benchmark run and return its record, already saved."""
-    import encoders
-
-    from h2r_eval.policies.bc import BCActor, BCConfig, train_bc
-
-    request.validate()
     t_start = time.perf_counter()
-    preset = request.preset.for_suite(request.suite)
-    specs = request.specs()
-    encoder = encoders.make(request.encoder, request.checkpoint, input_size=preset.encoder_input_size)
+    job = Run(request)
     seeds = request.seeds()
-    config: dict[str, Any] = {
-        "encoder": request.encoder,
-        "encoder_fingerprint": encoder.fingerprint,
-        "suite": request.suite,
-        "policy": request.policy,
-        "preset": preset.name,
-        "preset_settings": preset.as_dict(),
-        "tasks": [s.env_id for s in specs],
-        "train_seeds": list(seeds),
-        "cameras": {s.env_id: list(request.cameras or s.default_cameras) for s in specs},
-        "lighting": request.lighting,
-        "end_on_success": request.end_on_success,
-        "eval_seeds": eval_seeds(preset.n_eval_episodes),
-        "demo_seeds": list(range(preset.n_demos)),
-        "checkpoint_rule": "final",
-        "augmentation": "none",
-    }
-    chunked = None
-    if request.policy != "bc":
-        from dataclasses import asdict
-
-        chunked = request.chunked_config()
-        config["policy_settings"] = asdict(chunked)
-        if chunked.mode == "finetune" and not encoder.needs_pixels:
-            raise ConfigError(f"{request.encoder} reads no pixels and cannot be fine-tuned")
-    record = RunRecord(config, request.results_dir)
-    record.data["fingerprints"].update(
-        packages=package_versions(), assets={request.suite: asset_hash(request.suite)}, encoder=encoder.describe()
-    )
-    bc_config = BCConfig(epochs=preset.epochs, batch_size=preset.batch_size)
-    for spec in specs:
-        env_id = spec.env_id
-        todo = [s for s in seeds if not record.has(env_id, s)]
+    for plan in job.plans:
+        todo = [s for s in seeds if not job.record.has(plan.spec.env_id, s)]
         if not todo:
             continue
-        cameras = tuple(config["cameras"][env_id])
-        t0 = time.perf_counter()
-        demos, expert_steps = request.demo_store.record(
-            env_id, config["demo_seeds"], cameras=cameras, image_size=preset.image_size, progress=request.progress
-        )
-        good = demos.successful_seeds()
-        if not good:
-            raise ConfigError(f"the expert of {env_id} succeeded on none of the demo seeds")
-        record.count(expert_steps=expert_steps)
-        record.data["fingerprints"].setdefault("demos", {})[env_id] = demos.fingerprint
-        t1 = time.perf_counter()
-        before = request.feature_cache.frames_encoded
-        if chunked is not None and chunked.mode == "finetune":  # the encoder runs inside the policy
-            episodes = [{"pixels": {c: ep.pixels[c] for c in cameras}, "agent_pos": ep.agent_pos,
-                         "actions": ep.actions} for ep in map(demos.episode, good)]
-        else:
-            output = "tokens" if chunked is not None and chunked.inputs == "tokens" else "pooled"
-            episodes = request.feature_cache.demo_features(encoder, demos, cameras, good, output=output,
-                                                           progress=request.progress)
-        record.count(frames_encoded=request.feature_cache.frames_encoded - before)
-        t2 = time.perf_counter()
-        record.time(demos_s=t1 - t0, features_s=t2 - t1)
+        demos, good = job.demos(plan)
+        episodes = job.training_episodes(plan, demos, good)
         for seed in todo:
-            t3 = time.perf_counter()
-            desc = f"train {request.policy} {spec.task} seed {seed}"
-            if request.policy == "bc":
-                policy, losses = train_bc(episodes, bc_config, seed=seed, progress=request.progress, desc=desc)
-                actor = BCActor(policy, bc_config.history_window)
-            else:
-                from h2r_eval.policies.chunked import train_chunked
-
-                actor, losses = train_chunked(episodes, chunked, seed=seed, encoder=encoder, cameras=cameras,
-                                              progress=request.progress, desc=desc)
-                if request.save_policies is not None:
-                    actor.save(Path(request.save_policies) / record.id / f"{spec.task}-seed{seed}")
-            t4 = time.perf_counter()
-            outcomes, timings, eval_frames = evaluate(
-                env_id, encoder, actor, config["eval_seeds"],
-                cameras=cameras, image_size=preset.image_size, lighting=request.lighting,
-                max_episode_steps=preset.max_episode_steps, end_on_success=request.end_on_success,
-                n_envs=preset.n_envs, progress=request.progress, desc=f"eval {spec.task} seed {seed}",
-            )
-            t5 = time.perf_counter()
-            record.add_cell(env_id, seed, {
-                "demos_used": len(good),
-                "final_train_loss": losses[-1] if losses else None,
-                "success_rate": float(np.mean([e["success"] for e in outcomes])),
-                "episodes": outcomes,
-                "timings": {"train_s": round(t4 - t3, 3), "eval_s": round(t5 - t4, 3), **timings.as_dict()},
-            })
-            record.count(eval_frames_encoded=eval_frames)
-            record.time(train_s=t4 - t3, eval_s=t5 - t4)
-            record.save()
-    record.data["complete"] = all(record.has(s.env_id, seed) for s in specs for seed in seeds)
-    record.time(total_s=time.perf_counter() - t_start)
-    record.save()
-    return record
+            job.run_cell(plan, episodes, len(good), seed)
+    job.record.data["complete"] = all(job.record.has(p.spec.env_id, s) for p in job.plans for s in seeds)
+    job.record.time(total_s=time.perf_counter() - t_start)
+    job.record.save()
+    return job.record

@@ -1,10 +1,21 @@
-"""Run presets: ``paper`` follows the paper's protocol, ``quick`` is CPU-sized, ``smoke`` is for tests."""
+"""Run presets: ``paper`` follows the paper's protocol, ``quick`` is CPU-sized, ``smoke`` is for tests.
+
+A preset sizes a run (demos, frames, rollouts, seeds) and overrides policy settings by field name
+(``training``); each task may override both for its suite's protocol (``TaskSpec.preset_overrides``),
+and :meth:`Preset.for_task` applies them. The policies' own defaults live in their config
+dataclasses, once.
+"""
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import Any
 
-from h2r_envs.errors import UnknownNameError
+from h2r_base.errors import ConfigError, UnknownNameError
+
+#: The key of ``training`` whose settings apply to every policy that has the field.
+EVERY_POLICY = "*"
 
 
 @dataclass(frozen=True)
@@ -19,10 +30,6 @@ class Preset:
     """Side of the rendered frames."""
     encoder_input_size: int | None
     """Side of the encoder input (``None``: the encoder's own, 224 for the built-in ViTs)."""
-    epochs: int
-    """BC epochs."""
-    batch_size: int
-    """BC batch size."""
     n_eval_episodes: int
     """Evaluation episodes per task and training seed."""
     max_episode_steps: int | None
@@ -31,34 +38,44 @@ class Preset:
     """Training seeds used when ``--seeds`` is not given."""
     n_envs: int
     """Evaluation envs run in lockstep."""
-    chunked_epochs: int = 20
-    """Diffusion Policy / ACT epochs (on frozen features)."""
-    suite_overrides: dict = field(default_factory=dict)
-    """Per suite, fields that differ from the above (the paper's protocol differs per suite)."""
+    training: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    """Policy settings by policy name, or ``*`` for every policy with that field (``{"dp": {"epochs": 200}}``)."""
 
     def as_dict(self) -> dict:
         return asdict(self)
 
-    def for_suite(self, suite: str) -> "Preset":
-        """This preset with ``suite``'s overrides applied (and none left to apply)."""
-        return replace(self, suite_overrides={}, **self.suite_overrides.get(suite, {}))
+    def for_task(self, spec) -> Preset:
+        """This preset with the task's overrides for it applied (``training`` entries merged per policy).
+
+        Raises:
+            ConfigError: an override names a field presets do not have.
+        """
+        overrides = dict(spec.preset_overrides.get(self.name, {}))
+        unknown = sorted(set(overrides) - ({f.name for f in fields(self)} - {"name"}))
+        if unknown:
+            raise ConfigError(f"{spec.env_id}: preset overrides {unknown} are not preset fields")
+        training = {k: dict(v) for k, v in self.training.items()}
+        for policy, options in overrides.pop("training", {}).items():
+            training[policy] = {**training.get(policy, {}), **options}
+        return replace(self, training=training, **overrides)
+
+    def policy_layers(self, policy: str) -> list[tuple[Mapping[str, Any], bool]]:
+        """The ``(options, strict)`` layers a policy's config takes from this preset."""
+        return [(self.training.get(EVERY_POLICY, {}), False), (self.training.get(policy, {}), True)]
 
 
 PRESETS: dict[str, Preset] = {
-    # CortexBench protocol: 25 demos, BC 100 epochs, batch 256, 25 evaluation rollouts, 500 steps.
-    "paper": Preset("paper", n_demos=25, image_size=224, encoder_input_size=None, epochs=100, batch_size=256,
-                    n_eval_episodes=25, max_episode_steps=None, train_seeds=(0, 1, 2), n_envs=8,
-                    chunked_epochs=200,
-                    # Robomimic: BC 200 epochs, 200 rollouts (the paper's numbers are multiples of 0.5%),
-                    # robomimic's 200 proficient-human demos per task and its 84x84 frames.
-                    suite_overrides={"robomimic": {"epochs": 200, "n_eval_episodes": 200, "n_demos": 200,
-                                                   "image_size": 84}}),
+    # CortexBench's protocol (the policies' defaults are CortexBench's BC: 100 epochs, batch 256):
+    # 25 demos, 25 evaluation rollouts, 500 steps. DP / ACT: 200 epochs (PushT's protocol).
+    "paper": Preset("paper", n_demos=25, image_size=224, encoder_input_size=None, n_eval_episodes=25,
+                    max_episode_steps=None, train_seeds=(0, 1, 2), n_envs=8,
+                    training={"dp": {"epochs": 200}, "act": {"epochs": 200}}),
     # Sized for a 2-core CPU: smaller frames and encoder input, fewer demos and rollouts.
-    "quick": Preset("quick", n_demos=15, image_size=112, encoder_input_size=112, epochs=100, batch_size=256,
-                    n_eval_episodes=12, max_episode_steps=None, train_seeds=(0,), n_envs=12,
-                    suite_overrides={"robomimic": {"image_size": 84, "encoder_input_size": 112}}),
-    "smoke": Preset("smoke", n_demos=2, image_size=64, encoder_input_size=64, epochs=2, batch_size=64,
-                    n_eval_episodes=2, max_episode_steps=15, train_seeds=(0,), n_envs=2, chunked_epochs=1),
+    "quick": Preset("quick", n_demos=15, image_size=112, encoder_input_size=112, n_eval_episodes=12,
+                    max_episode_steps=None, train_seeds=(0,), n_envs=12),
+    "smoke": Preset("smoke", n_demos=2, image_size=64, encoder_input_size=64, n_eval_episodes=2,
+                    max_episode_steps=15, train_seeds=(0,), n_envs=2,
+                    training={EVERY_POLICY: {"epochs": 1}, "bc": {"epochs": 2, "batch_size": 64}}),
 }
 
 

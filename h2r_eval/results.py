@@ -1,4 +1,4 @@
-"""Result files: ``results/runs/<run-id>.json``, one per run, schema-versioned (DESIGN.md section 7).
+"""Result files: ``results/runs/<run-id>.json``, one per run, schema-versioned.
 
 A run is one encoder x suite x policy x preset over its tasks and training seeds; its id is a hash of
 that configuration (encoder fingerprint included). The file is rewritten atomically after every
@@ -8,26 +8,32 @@ finished (task, training seed) cell, so a killed run resumes where it stopped.
 from __future__ import annotations
 
 import datetime as _dt
+import hashlib
+import importlib.util
 import json
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from h2r_eval.storage import atomic_write_json, config_hash
+from h2r_base.errors import ConfigError
+from h2r_base.storage import atomic_write_json, config_hash
 
 SCHEMA_VERSION = 1
 RESULTS_DIR = Path("results")
-TRACKED_PACKAGES = ("h2r", "torch", "numpy", "gymnasium", "mujoco", "metaworld", "timm", "lerobot", "stable-baselines3")
+#: Recorded in every result file, beside the packages that hold the run's task assets.
+TRACKED_PACKAGES = ("h2r", "torch", "numpy", "gymnasium", "mujoco", "timm", "lerobot", "stable-baselines3")
 
 
 def now() -> str:
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
 
-def package_versions() -> dict[str, str]:
+def package_versions(specs=()) -> dict[str, str]:
+    """Versions of :data:`TRACKED_PACKAGES` and of every package the tasks ``specs`` take assets from."""
     out = {}
-    for name in TRACKED_PACKAGES:
+    asset_packages = [a.partition(":")[0] for spec in specs for a in spec.assets]
+    for name in dict.fromkeys([*TRACKED_PACKAGES, *asset_packages]):
         try:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
@@ -35,22 +41,32 @@ def package_versions() -> dict[str, str]:
     return out
 
 
+def asset_hash(spec) -> str:
+    """sha256 over the simulator asset files a task declares (``TaskSpec.assets``: paths and bytes)."""
+    return _hash_assets(spec.assets)
+
+
+def _package_dir(package: str) -> Path:
+    """A package's folder, found without importing it (robosuite prints notices on import)."""
+    found = importlib.util.find_spec(package)
+    if found is None or not found.submodule_search_locations:
+        raise ConfigError(f"asset package '{package}' is not installed")
+    return Path(list(found.submodule_search_locations)[0])
+
+
 @lru_cache(maxsize=None)
-def asset_hash(suite: str) -> str:
-    """sha256 over the simulator asset files a suite loads (paths and bytes)."""
-    import hashlib
-
-    if suite == "cortexbench":
-        import metaworld
-
-        root = Path(metaworld.__file__).parent / "assets"
-    else:
-        return "n/a"
+def _hash_assets(assets: tuple[str, ...]) -> str:
     h = hashlib.sha256()
-    for p in sorted(root.rglob("*")):
-        if p.is_file():
-            h.update(str(p.relative_to(root)).encode())
-            h.update(p.read_bytes())
+    for asset in assets:
+        package, _, relative = asset.partition(":")
+        root = _package_dir(package) / relative
+        if not root.exists():
+            raise ConfigError(f"asset {asset} does not exist ({root})")
+        h.update(asset.encode())
+        for p in sorted(root.rglob("*")) if root.is_dir() else [root]:
+            if p.is_file():
+                h.update(str(p.relative_to(root) if root.is_dir() else p.name).encode())
+                h.update(p.read_bytes())
     return h.hexdigest()
 
 

@@ -1,26 +1,31 @@
-"""Seeded evaluation: run a policy on fixed evaluation seeds, envs batched in lockstep.
+"""Seeded evaluation: run an actor on fixed evaluation seeds, envs batched in lockstep.
 
 Evaluation seeds are ``100000 + i`` (``EVAL_SEED_BASE``), the same for every encoder, so two encoders
 are compared episode by episode. Success is ``info["is_success"]`` true at any step; an episode ends
-on success unless ``end_on_success=False``. An episode with a MuJoCo warning is marked
-``physics_error`` and counted as a failure.
+on success unless ``end_on_success=False``. An episode with a simulator warning is marked
+``physics_error`` and counted as a failure. Each task's declared metrics (PushT's ``max_coverage``)
+are kept per episode.
 
-Frames are rendered only when the policy reads them (``actor.needs_observation()``; always for BC,
-at chunk boundaries for DP / ACT) and encoded for all active envs in one encoder call per camera.
-``lazy=False`` renders and encodes every step instead (the actions are the same; a test checks it).
+The envs run with ``lazy_pixels``: frames are rendered only when the actor reads them
+(``actor.needs_observation()``; always for BC, at chunk boundaries for DP / ACT) and encoded for all
+active envs in one encoder call per camera. ``lazy=False`` renders and encodes every step instead
+(the actions are the same; a test checks it).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from tqdm.auto import tqdm
+import torch
 
 from encoders.base import Encoder
+from h2r_base.progress import progress_bar
+from h2r_envs.specs import EpisodeMetric, get_spec
+from h2r_eval.policies.base import Actor
 
 EVAL_SEED_BASE = 100_000
 
@@ -28,6 +33,26 @@ EVAL_SEED_BASE = 100_000
 def eval_seeds(n: int) -> list[int]:
     """The first ``n`` evaluation seeds."""
     return [EVAL_SEED_BASE + i for i in range(n)]
+
+
+@dataclass(frozen=True)
+class EvalSettings:
+    """How the envs of one evaluation are made and when an episode ends."""
+
+    cameras: tuple[str, ...]
+    """Cameras rendered for the encoder."""
+    image_size: int
+    """Side of the rendered frames."""
+    lighting: str = "default"
+    """Evaluation lighting (``default`` | ``disturbed`` | ``randomized``)."""
+    max_episode_steps: int | None = None
+    """Episode limit (``None``: the env's own)."""
+    end_on_success: bool = True
+    """End an episode at its first success."""
+    n_envs: int = 8
+    """Envs stepped in lockstep."""
+    lazy: bool = True
+    """Render and encode only the steps the actor reads."""
 
 
 @dataclass
@@ -43,119 +68,149 @@ class RolloutTimings:
         return {f"{k}_s": round(getattr(self, k), 3) for k in ("sim", "render", "encode", "policy")}
 
 
-def evaluate(
-    env_id: str,
-    encoder: Encoder,
-    actor: Any,
-    seeds: list[int],
-    *,
-    cameras: tuple[str, ...],
-    image_size: int,
-    lighting: str = "default",
-    max_episode_steps: int | None = None,
-    end_on_success: bool = True,
-    n_envs: int = 8,
-    progress: bool = True,
-    desc: str = "eval",
-    lazy: bool = True,
-) -> tuple[list[dict[str, Any]], RolloutTimings, int]:
-    """Evaluate ``actor`` on ``seeds``.
+@dataclass
+class Evaluation:
+    """What :func:`evaluate` returns."""
 
-    The actor has ``reset(n)`` and ``act(slots, obs, agent_pos)``, and optionally ``inputs``
-    (``features`` -- pooled embeddings ``(B, C*D)``, the default; ``tokens`` -- ``{camera: (B, N, D)}``;
-    ``pixels`` -- ``{camera: uint8 (B, S, S, 3)}``) and ``needs_observation()`` (``obs`` is ``None``
-    on steps it returns false).
+    episodes: list[dict[str, Any]]
+    """Per episode ``{seed, success, length, physics_error, subgoals, return, first_success_step}`` plus
+    the task's metrics, in seed order."""
+    timings: RolloutTimings
+    frames_encoded: int
 
-    Returns:
-        Per-episode records ``{seed, success, length, physics_error, subgoals, return,
-        first_success_step}`` (plus ``max_coverage`` where the env reports ``coverage``) in seed order, the time breakdown and the number of frames encoded.
-    """
-    obs_mode = "pixels" if encoder.needs_pixels else "state"
-    kwargs: dict[str, Any] = {"image_size": image_size, "lighting": lighting, "obs_mode": obs_mode}
+
+@dataclass
+class EpisodeRecord:
+    """The running record of one episode, updated after every step."""
+
+    seed: int
+    metrics: tuple[EpisodeMetric, ...] = ()
+    data: dict[str, Any] = field(init=False)
+
+    def __post_init__(self):
+        self.data = {"seed": self.seed, "success": False, "length": 0, "physics_error": False, "subgoals": {},
+                     "return": 0.0, "first_success_step": None}
+
+    def update(self, reward: float, terminated: bool, truncated: bool, info: dict[str, Any],
+               end_on_success: bool) -> bool:
+        """Add one step; returns whether the episode is over."""
+        rec = self.data
+        rec["length"] += 1
+        rec["return"] += float(reward)
+        for k, v in info["subgoals"].items():
+            rec["subgoals"][k] = rec["subgoals"].get(k, False) or bool(v)
+        if info["physics_warnings"] > 0:
+            rec["physics_error"] = True
+        for m in self.metrics:
+            rec[m.name] = m.update(rec.get(m.name), float(info[m.info_key]))
+        if info["is_success"] and rec["first_success_step"] is None:
+            rec["first_success_step"] = rec["length"]
+        done = terminated or truncated or (end_on_success and info["is_success"]) or rec["physics_error"]
+        if done:
+            rec["success"] = rec["first_success_step"] is not None and not rec["physics_error"]
+        return done
+
+
+class Observer:
+    """Turns the current state of the active envs into what the actor reads, timing and counting frames."""
+
+    def __init__(self, encoder: Encoder, reads: str, cameras: tuple[str, ...], timings: RolloutTimings):
+        self.encoder, self.reads, self.cameras, self.timings = encoder, reads, cameras, timings
+        self.frames_encoded = 0
+
+    def observe(self, bases: list) -> Any:
+        """The actor's input for ``bases`` (the unwrapped envs, in slot order)."""
+        enc = self.encoder
+        t0 = time.perf_counter()
+        if not enc.needs_pixels:  # a pseudo-encoder over the privileged state
+            x = enc.encode(None, state=np.stack([b.privileged_state() for b in bases])).numpy()
+            self.timings.encode += time.perf_counter() - t0
+            return x
+        views = [b.render_pixels() for b in bases]
+        frames = {c: np.stack([v[c] for v in views]) for c in self.cameras}
+        t1 = time.perf_counter()
+        self.timings.render += t1 - t0
+        if self.reads == "pixels":
+            return frames
+        self.frames_encoded += len(bases) * len(self.cameras)
+        if self.reads == "tokens":
+            x = {c: enc.tokens(frames[c]).numpy() for c in self.cameras}
+        else:
+            x = np.concatenate([enc.encode(frames[c]).numpy() for c in self.cameras], axis=1)
+        self.timings.encode += time.perf_counter() - t1
+        return x
+
+
+def make_eval_envs(env_id: str, encoder: Encoder, settings: EvalSettings, n: int) -> list[gym.Env]:
+    """``n`` envs for evaluating on ``env_id``: state mode for pseudo-encoders, lazy pixels otherwise."""
+    kwargs: dict[str, Any] = {"image_size": settings.image_size, "lighting": settings.lighting}
     if encoder.needs_pixels:
-        kwargs["cameras"] = tuple(cameras)
-    if max_episode_steps is not None:
-        kwargs["max_episode_steps"] = max_episode_steps
-    n_envs = max(1, min(n_envs, len(seeds)))
-    envs = [gym.make(env_id, **kwargs) for _ in range(n_envs)]
-    for env in envs:
-        env.unwrapped.defer_pixels = True
-    inputs = getattr(actor, "inputs", "features")
-    needs_observation = getattr(actor, "needs_observation", None) if lazy else None
+        kwargs.update(cameras=tuple(settings.cameras), lazy_pixels=True)
+    else:
+        kwargs["obs_mode"] = "state"
+    if settings.max_episode_steps is not None:
+        kwargs["max_episode_steps"] = settings.max_episode_steps
+    return [gym.make(env_id, **kwargs) for _ in range(n)]
+
+
+def _run_wave(envs: list[gym.Env], wave: list[int], actor: Actor, observer: Observer, settings: EvalSettings,
+              metrics: tuple[EpisodeMetric, ...], timings: RolloutTimings, on_done) -> None:
+    """Run the episodes of ``wave`` (one seed per env) to their ends."""
+    actor.reset(len(wave))
+    t0 = time.perf_counter()
+    for env, seed in zip(envs, wave):
+        env.reset(seed=seed)
+    timings.sim += time.perf_counter() - t0
+    records = [EpisodeRecord(s, metrics) for s in wave]
+    active = list(range(len(wave)))
+    while active:
+        bases = [envs[i].unwrapped for i in active]
+        proprio = np.stack([b.agent_pos() for b in bases])
+        x = observer.observe(bases) if not settings.lazy or actor.needs_observation() else None
+        t1 = time.perf_counter()
+        actions = actor.act(active, x, proprio)
+        t2 = time.perf_counter()
+        timings.policy += t2 - t1
+        still = []
+        for i, a in zip(active, actions):
+            _, reward, terminated, truncated, info = envs[i].step(np.clip(a, -1.0, 1.0))
+            if records[i].update(reward, terminated, truncated, info, settings.end_on_success):
+                on_done(records[i].data)
+            else:
+                still.append(i)
+        timings.sim += time.perf_counter() - t2  # env steps (frames are rendered in observe)
+        active = still
+
+
+def evaluate(env_id: str, encoder: Encoder, actor: Actor, seeds: list[int], settings: EvalSettings, *,
+             progress: bool = True, desc: str = "eval") -> Evaluation:
+    """Evaluate ``actor`` on ``seeds``: waves of ``settings.n_envs`` lockstep envs.
+
+    ``actor.reads`` says what it gets each step (see :data:`h2r_eval.policies.base.INPUT_KINDS`).
+    """
+    n_envs = max(1, min(settings.n_envs, len(seeds)))
+    envs = make_eval_envs(env_id, encoder, settings, n_envs)
+    metrics = get_spec(env_id).metrics
     timings = RolloutTimings()
-    records: dict[int, dict[str, Any]] = {}
-    frames_encoded = 0
-    bar = tqdm(total=len(seeds), desc=desc, unit="ep", disable=not progress, leave=False)
+    observer = Observer(encoder, actor.reads, tuple(settings.cameras), timings)
+    done: dict[int, dict[str, Any]] = {}
+    bar = progress_bar(total=len(seeds), desc=desc, unit="ep", enabled=progress)
+
+    def on_done(record: dict[str, Any]) -> None:
+        done[record["seed"]] = record
+        bar.update(1)
+
     try:
         for start in range(0, len(seeds), n_envs):
             wave = seeds[start : start + n_envs]
-            actor.reset(len(wave))
-            t0 = time.perf_counter()
-            for i, s in enumerate(wave):
-                envs[i].reset(seed=s)
-            timings.sim += time.perf_counter() - t0
-            state = [
-                {"seed": s, "success": False, "length": 0, "physics_error": False, "subgoals": {},
-                 "return": 0.0, "first_success_step": None}
-                for s in wave
-            ]
-            active = list(range(len(wave)))
-            step = 0
-            while active:
-                step += 1
-                if step % 25 == 0:
-                    bar.set_postfix(step=step, active=len(active), refresh=True)
-                bases = [envs[i].unwrapped for i in active]
-                proprio = np.stack([b.agent_pos() for b in bases])
-                x = None
-                t0 = time.perf_counter()
-                if needs_observation is None or needs_observation():
-                    if encoder.needs_pixels:
-                        views = [b.render_pixels() for b in bases]
-                        frames = {c: np.stack([v[c] for v in views]) for c in cameras}
-                        t1 = time.perf_counter()
-                        timings.render += t1 - t0
-                        t0 = t1
-                        if inputs == "pixels":
-                            x = frames
-                        elif inputs == "tokens":
-                            x = {c: encoder.tokens(frames[c]).numpy() for c in cameras}
-                        else:
-                            x = np.concatenate([encoder.encode(frames[c]).numpy() for c in cameras], axis=1)
-                        if inputs != "pixels":
-                            frames_encoded += len(active) * len(cameras)
-                    else:
-                        x = encoder.encode(None, state=np.stack([b.privileged_state() for b in bases])).numpy()
-                t1 = time.perf_counter()
-                actions = actor.act(active, x, proprio)
-                t2 = time.perf_counter()
-                timings.encode += t1 - t0
-                timings.policy += t2 - t1
-                still = []
-                for i, a in zip(active, actions):
-                    _, r, term, trunc, info = envs[i].step(np.clip(a, -1.0, 1.0))
-                    rec = state[i]
-                    rec["length"] += 1
-                    rec["return"] += float(r)
-                    for k, v in info["subgoals"].items():
-                        rec["subgoals"][k] = rec["subgoals"].get(k, False) or bool(v)
-                    if info["physics_warnings"] > 0:
-                        rec["physics_error"] = True
-                    if "coverage" in info:  # PushT: DP's score is the mean of the per-episode maximum
-                        rec["max_coverage"] = max(rec.get("max_coverage", 0.0), float(info["coverage"]))
-                    if info["is_success"] and rec["first_success_step"] is None:
-                        rec["first_success_step"] = rec["length"]
-                    done = term or trunc or (end_on_success and info["is_success"]) or rec["physics_error"]
-                    if done:
-                        rec["success"] = rec["first_success_step"] is not None and not rec["physics_error"]
-                        records[rec["seed"]] = rec
-                        bar.update(1)
-                    else:
-                        still.append(i)
-                timings.sim += time.perf_counter() - t2  # env steps (frames are rendered above)
-                active = still
+            # Sampling policies (Diffusion Policy's noise) draw from torch's global generator, which
+            # torch seeds at random in every process: seed it from the wave's first evaluation seed
+            # (and restore it afterwards), so a cell's episodes are the same in every run.
+            with torch.random.fork_rng(devices=[]):
+                torch.manual_seed(wave[0])
+                _run_wave(envs, wave, actor, observer, settings, metrics, timings, on_done)
     finally:
         bar.close()
         for env in envs:
             env.close()
-    return [records[s] for s in seeds], timings, frames_encoded
+    return Evaluation([done[s] for s in seeds], timings, observer.frames_encoded)

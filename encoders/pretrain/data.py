@@ -1,11 +1,12 @@
-"""Pre-training inputs: frame folders, video files or the h2r demo store, with optional labels.
+"""Pre-training inputs: frame folders or video files, with optional labels.
 
-Accepted ``--data``:
+Accepted sources:
 
 * ``DIR/<video_id>/*.png|jpg|jpeg`` -- one folder of frames per video (sorted by name);
-* ``DIR/<video_id>.mp4|webm|avi|mkv`` -- one video file per video (decoded with OpenCV);
-* an h2r demo-store entry (a folder with ``meta.json`` and ``episode_*.npz``) or any folder holding
-  such entries (e.g. ``$H2R_HOME/demos``): each episode is a video, the task instruction its label.
+* ``DIR/<video_id>.mp4|webm|avi|mkv`` -- one video file per video (decoded with OpenCV).
+
+Any other source (the h2r harness's demo store, for one) is turned into :class:`Video` objects by its
+owner and handed to the trainer directly.
 
 Labels (for R3M's language objective): ``--labels FILE`` -- SSv2's label JSON (a list of
 ``{"id", "label", ...}``) or a plain ``{"<video_id>": "<text>"}`` object. Videos without a label get
@@ -21,7 +22,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from h2r_envs.errors import ConfigError
+from h2r_base.errors import ConfigError
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
 VIDEO_SUFFIXES = (".mp4", ".webm", ".avi", ".mkv")
@@ -61,33 +62,15 @@ def read_labels(path: str | Path | None) -> dict[str, str]:
     raise ConfigError(f"labels file {path}: expected SSv2's list of {{id, label}} or an {{id: text}} object")
 
 
-def _demo_entries(root: Path) -> list[Path]:
-    if (root / "meta.json").exists():
-        return [root]
-    return sorted(p.parent for p in root.rglob("meta.json"))
-
-
-def _load_demo_entry(entry: Path, size: int, seeds: set[int] | None) -> list[Video]:
-    from h2r_envs.specs import get_spec
-
-    meta = json.loads((entry / "meta.json").read_text())
-    camera = meta["cameras"][0]
-    label = get_spec(meta["env_id"]).instruction
-    out = []
-    for path in sorted(entry.glob("episode_*.npz")):
-        seed = int(path.stem.split("_")[1])
-        if seeds is not None and seed not in seeds:
-            continue
-        with np.load(path, allow_pickle=False) as z:
-            frames = z[f"pixels/{camera}"]
-        if frames.shape[1] != size:
-            frames = np.stack([_square(f, size) for f in frames])
-        out.append(Video(f"{meta['env_id']}/{seed}", frames, label))
-    return out
+def square_frames(frames: np.ndarray, size: int) -> np.ndarray:
+    """uint8 ``(T, H, W, 3)`` centre-cropped to squares and resized to ``(T, size, size, 3)``."""
+    if frames.shape[1:3] == (size, size):
+        return frames
+    return np.stack([_square(f, size) for f in frames])
 
 
 def load_videos(source: str | Path, *, image_size: int, labels: str | Path | None = None,
-                demo_seeds: set[int] | None = None, min_frames: int = 1) -> list[Video]:
+                min_frames: int = 1) -> list[Video]:
     """Every video under ``source`` as square uint8 frames of side ``image_size``.
 
     Raises:
@@ -98,11 +81,7 @@ def load_videos(source: str | Path, *, image_size: int, labels: str | Path | Non
         raise ConfigError(f"pre-training data not found: {root}")
     names = read_labels(labels)
     videos: list[Video] = []
-    entries = _demo_entries(root) if root.is_dir() else []
-    if entries:
-        for entry in entries:
-            videos += _load_demo_entry(entry, image_size, demo_seeds)
-    elif root.is_dir():
+    if root.is_dir():
         for item in sorted(root.iterdir()):
             if item.is_dir():
                 files = sorted(p for p in item.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
@@ -121,8 +100,13 @@ def load_videos(source: str | Path, *, image_size: int, labels: str | Path | Non
             if frames:
                 vid = item.name if item.is_dir() else item.stem
                 videos.append(Video(vid, np.stack([_square(f, image_size) for f in frames]), names.get(vid, "")))
+    return usable(videos, min_frames, where=str(root))
+
+
+def usable(videos: list[Video], min_frames: int, *, where: str) -> list[Video]:
+    """The videos with at least ``min_frames`` frames; none is a :class:`ConfigError` naming ``where``."""
     videos = [v for v in videos if len(v.frames) >= min_frames]
     if not videos:
-        raise ConfigError(f"no usable videos under {root} (need folders of {'/'.join(IMAGE_SUFFIXES)} frames, "
-                          f"{'/'.join(VIDEO_SUFFIXES)} files, or h2r demo-store entries with >= {min_frames} frames)")
+        raise ConfigError(f"no usable videos under {where} (need videos of >= {min_frames} frames: folders of "
+                          f"{'/'.join(IMAGE_SUFFIXES)} frames or {'/'.join(VIDEO_SUFFIXES)} files)")
     return videos

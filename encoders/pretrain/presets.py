@@ -1,12 +1,13 @@
 """Pre-training recipes. ``paper`` presets follow ``paper/tables.json › protocol`` and are GPU-sized;
-``smoke`` runs in seconds for tests; ``sim-mae-tiny`` builds the harness's default encoder."""
+``smoke`` runs in seconds for tests; ``sim-mae-tiny`` is the recipe of the small MAE ViT-tiny the
+harness builds as its default encoder (the harness supplies its frames)."""
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
-from h2r_envs.errors import UnknownNameError
+from h2r_base.errors import UnknownNameError
 
 
 @dataclass(frozen=True)
@@ -53,8 +54,6 @@ class PretrainPreset:
     """Seeds initialisation, masking, batches and augmentation."""
     save_every: int = 200
     """Steps between resumable training-state saves."""
-    demo_data: dict[str, Any] | None = None
-    """For presets that build their own data from the demo store: suite, camera, train/held-out seeds."""
 
     def with_overrides(self, **kw) -> PretrainPreset:
         return replace(self, **{k: v for k, v in kw.items() if v is not None})
@@ -77,8 +76,6 @@ PRESETS: dict[tuple[str, str], PretrainPreset] = {
         "sim-mae-tiny", "mae", "timm:vit_tiny_patch16_224", image_size=112, batch_size=64, steps=800, lr=1.5e-3,
         warmup_steps=100, decoder_dim=128, decoder_depth=2, decoder_heads=4, crop_min_scale=0.6, seed=0,
         save_every=200,
-        demo_data={"suite": "cortexbench", "camera": "corner2", "train_seeds": list(range(16)),
-                   "heldout_seeds": [16, 17, 18, 19]},
     ),
 }
 

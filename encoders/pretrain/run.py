@@ -1,78 +1,57 @@
-"""Entry points behind ``h2r-eval pretrain``."""
+"""The pre-training entry point: a recipe (preset) + videos -> encoder weights, a card and a report."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-from encoders.checkpoints import record_sha256
-from encoders.pretrain.data import load_videos
-from encoders.pretrain.presets import PretrainPreset, get_pretrain_preset
+from encoders.pretrain.data import Video, load_videos, usable
+from encoders.pretrain.presets import get_pretrain_preset
 from encoders.pretrain.text import make_text_encoder
 from encoders.pretrain.train import Pretrainer
-from h2r_envs.errors import ConfigError
-
-#: sim-mae-tiny must reconstruct held-out frames at least this much better than at random init.
-SIM_MAE_TINY_MAX_RATIO = 0.7
+from h2r_base.errors import ConfigError
+from h2r_base.storage import h2r_home
 
 
-def pretrain(method: str, preset_name: str, *, data: str | None = None, labels: str | None = None,
-             out_dir: str | Path | None = None, text_encoder: str | None = None, progress: bool = True,
+def min_frames(method: str) -> int:
+    """Frames a video needs for ``method`` (R3M samples five frames in order from one video)."""
+    return 3 if method == "r3m" else 1
+
+
+def pretrain(method: str, preset_name: str, *, data: str | None = None, videos: list[Video] | None = None,
+             heldout: list[Video] | None = None, labels: str | None = None, out_dir: str | Path | None = None,
+             name: str | None = None, text_encoder: str | None = None, progress: bool = True,
              **overrides: Any) -> dict[str, Any]:
-    """Run (or resume) one pre-training job; returns its report (with ``card`` and ``weights`` paths)."""
-    from h2r_eval.storage import h2r_home
+    """Run (or resume) one pre-training job.
 
-    preset = get_pretrain_preset(method, preset_name).with_overrides(**overrides)
-    if preset.name == "sim-mae-tiny":
-        return build_sim_mae_tiny(preset, progress=progress)
-    if data is None:
-        raise ConfigError("--data is required: a folder of frame folders or videos, or an h2r demo store")
-    out = Path(out_dir) if out_dir else h2r_home() / "pretrain" / f"{preset.method}-{preset.name}"
-    min_frames = 3 if preset.method == "r3m" else 1
-    videos = load_videos(data, image_size=preset.image_size, labels=labels, min_frames=min_frames)
-    trainer = Pretrainer(preset, videos, out, text_encoder=make_text_encoder(text_encoder) if preset.method == "r3m"
-                         else None, progress=progress)
-    report = trainer.run()
-    card = trainer.write_outputs(f"{preset.method}-{preset.name}")
-    return {**report, "card": str(card), "weights": str(out / "encoder.safetensors")}
+    Args:
+        method: ``mae`` or ``r3m``.
+        preset_name: A recipe of :mod:`encoders.pretrain.presets`.
+        data: Frame folders or video files (see :func:`encoders.pretrain.data.load_videos`).
+        videos: The training videos themselves, instead of ``data``.
+        heldout: Videos whose MAE reconstruction loss is reported before and after training.
+        labels: Labels file for ``data`` (R3M's language objective).
+        out_dir: Output folder (default ``$H2R_HOME/pretrain/<method>-<preset>``).
+        name: Name written into the output card (default ``<method>-<preset>``).
+        text_encoder: R3M: a local Hugging Face model folder (default: hashed bag of words).
+        **overrides: Preset fields to change (``steps``, ``batch_size``, ...; ``None`` keeps the preset's).
 
-
-def build_sim_mae_tiny(preset: PretrainPreset, *, progress: bool = True, force: bool = False) -> dict[str, Any]:
-    """The default encoder: MAE ViT-tiny on CortexBench expert-demo frames of training seeds.
-
-    Demos of ``train_seeds`` feed training, ``heldout_seeds`` (also training-range seeds, never the
-    evaluation seeds ``100000 + i``) measure the held-out reconstruction loss. The weights go to
-    ``$H2R_HOME/weights/sim-mae-tiny.safetensors``; a second call returns at once.
+    Returns:
+        The report, with the ``card`` and ``weights`` paths.
     """
-    import json
-
-    from encoders.cards import zoo_cards
-    from h2r_eval.data import DemoStore
-    from h2r_eval.storage import atomic_write, h2r_home
-    from h2r_envs.specs import suite_specs
-
-    card = zoo_cards()["sim-mae-tiny"]
-    out = h2r_home() / "pretrain" / "sim-mae-tiny"
-    report_path = out / "report.json"
-    if card.weights_path.is_file() and report_path.exists() and not force:
-        return {**json.loads(report_path.read_text()), "cached": True, "weights": str(card.weights_path)}
-    spec = preset.demo_data
-    seeds = sorted(set(spec["train_seeds"]) | set(spec["heldout_seeds"]))
-    store = DemoStore()
-    entries = []
-    for task in suite_specs(spec["suite"]):
-        demo_set, _ = store.record(task.env_id, seeds, cameras=(spec["camera"],), image_size=preset.image_size,
-                                   progress=progress)
-        entries.append(demo_set.directory)
-    videos = [v for e in entries for v in load_videos(e, image_size=preset.image_size, demo_seeds=set(spec["train_seeds"]))]
-    heldout = [v for e in entries for v in load_videos(e, image_size=preset.image_size, demo_seeds=set(spec["heldout_seeds"]))]
-    trainer = Pretrainer(preset, videos, out, heldout=heldout, progress=progress)
+    preset = get_pretrain_preset(method, preset_name).with_overrides(**overrides)
+    if videos is None:
+        if data is None:
+            raise ConfigError("--data is required: a folder of frame folders or videos, or an h2r demo store")
+        videos = load_videos(data, image_size=preset.image_size, labels=labels, min_frames=min_frames(preset.method))
+    else:
+        videos = usable(videos, min_frames(preset.method), where="the videos given")
+    out = Path(out_dir) if out_dir else h2r_home() / "pretrain" / f"{preset.method}-{preset.name}"
+    text = make_text_encoder(text_encoder) if preset.method == "r3m" else None
+    trainer = Pretrainer(preset, videos, out, heldout=heldout, text_encoder=text, progress=progress)
     report = trainer.run()
-    ratio = report["heldout_loss_final"] / report["heldout_loss_init"]
-    report["heldout_ratio"] = ratio
-    report["target_ratio"] = SIM_MAE_TINY_MAX_RATIO
+    if report.get("heldout_loss_init"):
+        report["heldout_ratio"] = report["heldout_loss_final"] / report["heldout_loss_init"]
     trainer.report = report
-    trainer.write_outputs("sim-mae-tiny")
-    atomic_write(card.weights_path, lambda f: f.write((out / "encoder.safetensors").read_bytes()))
-    record_sha256(card.weights_path)
-    return {**report, "weights": str(card.weights_path)}
+    card = trainer.write_outputs(name or f"{preset.method}-{preset.name}")
+    return {**report, "card": str(card), "weights": str(out / "encoder.safetensors")}

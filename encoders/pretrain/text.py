@@ -20,7 +20,7 @@ import re
 import numpy as np
 import torch
 
-from h2r_envs.errors import ConfigError
+from h2r_base.errors import ConfigError
 
 
 class HashedBagOfWords:

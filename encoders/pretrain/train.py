@@ -21,14 +21,15 @@ from typing import Any
 import numpy as np
 import torch
 import torch.nn.functional as F
-from tqdm.auto import tqdm
 
 from encoders.architectures import build_network
 from encoders.base import IMAGENET_MEAN, IMAGENET_STD
 from encoders.checkpoints import record_sha256
 from encoders.pretrain.data import Video
 from encoders.pretrain.presets import PretrainPreset
-from h2r_envs.errors import ConfigError
+from h2r_base.errors import ConfigError
+from h2r_base.progress import progress_bar
+from h2r_base.storage import atomic_write, atomic_write_json, atomic_write_text
 
 HELDOUT_MASK_SEED = 12345
 
@@ -116,8 +117,6 @@ class Pretrainer:
         return self.out_dir / "train_state.pt"
 
     def _save_state(self) -> None:
-        from h2r_eval.storage import atomic_write
-
         state = {"model": self.model.state_dict(), "optimizer": self.opt.state_dict(), "step": self.step,
                  "losses": self.losses, "torch_rng": self.gen.get_state(),
                  "numpy_rng": json.dumps(self.rng.bit_generator.state), "report": json.dumps(self.report)}
@@ -185,8 +184,8 @@ class Pretrainer:
         self.report["resumed_at_step"] = self.step if resumed else None
         self.model.train()
         t0 = time.perf_counter()
-        bar = tqdm(total=self.total_steps, initial=self.step, desc=f"pretrain {self.preset.method} {self.preset.name}",
-                   unit="step", disable=not self.progress)
+        bar = progress_bar(total=self.total_steps, initial=self.step, desc=f"pretrain {self.preset.method} {self.preset.name}",
+                           unit="step", enabled=self.progress, leave=True)
         while self.step < self.total_steps:
             for group in self.opt.param_groups:
                 group["lr"] = _lr_at(self.step, self.preset, self.total_steps)
@@ -215,8 +214,6 @@ class Pretrainer:
     def write_outputs(self, name: str) -> Path:
         """``encoder.safetensors``, ``card.toml`` and ``report.json`` in ``out_dir``; returns the card path."""
         from safetensors.torch import save
-
-        from h2r_eval.storage import atomic_write, atomic_write_json, atomic_write_text
 
         weights = self.out_dir / "encoder.safetensors"
         tensors = {k: v.detach().contiguous() for k, v in self.encoder.state_dict().items()}

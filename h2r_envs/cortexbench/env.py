@@ -25,55 +25,31 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from h2r_envs.core import H2REnv, MujocoCameras, SceneLighting
-from h2r_envs.specs import SPECS
+from h2r_envs.core import H2REnv
+from h2r_envs.lighting import SceneLighting
+from h2r_envs.rendering import MujocoCameras
+from h2r_envs.specs import task_spec
 
 _FLIPPED = ("corner", "corner2", "corner3", "corner4", "topview")
-
-# Per task: which MetaWorld info entries become the boolean subgoals of the rubric.
-_SUBGOALS = {
-    "assembly-v3": {"reached": ("near_object", 0.99), "grasped": ("grasp_success", 0.5)},
-    "button-press-topdown-v3": {"reached": ("near_object", 0.5), "gripper_closed": ("grasp_success", 0.5)},
-    "hammer-v3": {"reached": ("near_object", 0.99), "grasped": ("grasp_success", 0.5)},
-}
-
-
-def _spec_for(metaworld_name: str):
-    for spec in SPECS:
-        if spec.kwargs.get("metaworld_name") == metaworld_name:
-            return spec
-    raise KeyError(metaworld_name)
 
 
 class CortexBenchEnv(H2REnv):
     """One CortexBench MetaWorld task; see the module docstring for the contract details.
 
     Args:
-        metaworld_name: MetaWorld v3 env name, fixed by the registered id.
-        cameras, image_size, lighting, obs_mode, render_mode: see :class:`h2r_envs.core.H2REnv`.
+        task: The task name (``Assembly``), fixed by the registered id; its spec names the MetaWorld env.
+        **options: ``cameras``, ``image_size`` (default 224), ``lighting``, ``obs_mode``, ``lazy_pixels``,
+            ``render_mode``: see :class:`h2r_envs.core.H2REnv`.
     """
 
-    def __init__(
-        self,
-        metaworld_name: str,
-        *,
-        cameras=None,
-        image_size: int = 224,
-        lighting: str = "default",
-        obs_mode: str = "pixels",
-        render_mode: str | None = None,
-    ):
-        spec = _spec_for(metaworld_name)
-        self.available_cameras = spec.cameras
-        self.default_cameras = spec.default_cameras
-        self.instruction = spec.instruction
-        super().__init__(
-            cameras=cameras, image_size=image_size, lighting=lighting, obs_mode=obs_mode, render_mode=render_mode
-        )
+    def __init__(self, task: str, *, image_size: int = 224, **options):
+        spec = task_spec("cortexbench", task)
+        super().__init__(spec, image_size=image_size, **options)
         from metaworld.env_dict import ALL_V3_ENVIRONMENTS
 
-        self.metaworld_name = metaworld_name
-        mw = ALL_V3_ENVIRONMENTS[metaworld_name](width=self.image_size, height=self.image_size)
+        world = spec.params
+        self.metaworld_name = world.env_name
+        mw = ALL_V3_ENVIRONMENTS[world.env_name](width=self.image_size, height=self.image_size)
         # What MT1's task objects would set, minus the frozen random vector: placements are drawn
         # from np_random at every reset, and the goal is part of the observation.
         mw._set_task_called = True
@@ -82,7 +58,7 @@ class CortexBenchEnv(H2REnv):
         mw._partially_observable = False
         mw.__dict__.pop("sawyer_observation_space", None)
         self._mw = mw
-        self._subgoal_keys = tuple((name, key, thr) for name, (key, thr) in _SUBGOALS[metaworld_name].items())
+        self._subgoal_keys = world.subgoals
 
         mw_space = mw.sawyer_observation_space
         low, high = mw_space.low.astype(np.float32), mw_space.high.astype(np.float32)
@@ -92,7 +68,7 @@ class CortexBenchEnv(H2REnv):
         self._build_spaces(4, agent_pos_space, state_space)
 
         self._scene_lighting = SceneLighting(mw.model, mw.data)
-        self._cameras = MujocoCameras(mw.model, self.image_size, flip=_FLIPPED) if obs_mode == "pixels" or render_mode else None
+        self._cameras = MujocoCameras(mw.model, self.image_size, flip=_FLIPPED) if self.draws_pixels else None
         self._state = np.zeros(low.shape, np.float32)
         self._warning_counts = mw.data.warning.number  # a live view of MuJoCo's warning counters
         self._warnings_at_reset = 0

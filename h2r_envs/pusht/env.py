@@ -12,7 +12,7 @@ A circular agent pushes a T-shaped block onto a fixed T-shaped target in a 512x5
   Policy's PushT score is the mean over episodes of the maximum coverage reached; the harness
   records ``max_coverage`` per episode.
 * Lighting: there is no light in a 2-D scene, so the modes act on the frame's colours with the
-  constants of :mod:`h2r_envs.core`: ``disturbed`` scales by ``DISTURBED_INTENSITY`` and tints by
+  constants of :mod:`h2r_envs.lighting`: ``disturbed`` scales by ``DISTURBED_INTENSITY`` and tints by
   ``DISTURBED_TINT``; ``randomized`` draws intensity and tint per reset (after the placement draw).
 * ``physics_warnings`` is always 0 (pymunk reports none).
 """
@@ -24,22 +24,24 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from h2r_envs import core
 from h2r_envs.core import H2REnv
-from h2r_envs.specs import get_spec
+from h2r_envs.lighting import colour_shift
+from h2r_envs.specs import task_spec
 
 WORKSPACE = 512.0
 
 
 class PushTEnv(H2REnv):
-    """PushT; see the module docstring for the contract details."""
+    """PushT; see the module docstring for the contract details.
 
-    def __init__(self, *, cameras=None, image_size: int = 96, lighting: str = "default", obs_mode: str = "pixels",
-                 render_mode: str | None = None):
-        spec = get_spec("h2r/PushT-PushT-v0")
-        self.available_cameras, self.default_cameras, self.instruction = spec.cameras, spec.default_cameras, spec.instruction
-        super().__init__(cameras=cameras, image_size=image_size, lighting=lighting, obs_mode=obs_mode,
-                         render_mode=render_mode)
+    Args:
+        task: ``PushT``, fixed by the registered id.
+        **options: ``cameras``, ``image_size`` (default 96), ``lighting``, ``obs_mode``, ``lazy_pixels``,
+            ``render_mode``: see :class:`h2r_envs.core.H2REnv`.
+    """
+
+    def __init__(self, task: str = "PushT", *, image_size: int = 96, **options):
+        super().__init__(task_spec("pusht", task), image_size=image_size, **options)
         import os
         import warnings
 
@@ -70,10 +72,8 @@ class PushTEnv(H2REnv):
         self._colour = np.ones(3, np.float32)
 
     def _apply_lighting(self, mode: str, rng: np.random.Generator) -> None:
-        if mode == "disturbed":
-            self._colour = core.DISTURBED_INTENSITY * np.asarray(core.DISTURBED_TINT, np.float32)
-        else:
-            self._colour = (rng.uniform(*core.RANDOMIZED_INTENSITY) * rng.uniform(*core.RANDOMIZED_TINT, size=3)).astype(np.float32)
+        intensity, tint, _ = colour_shift(mode, rng)  # a 2-D scene: no light direction to turn
+        self._colour = (intensity * tint).astype(np.float32)
 
     def _contract_info(self, coverage: float, success: bool) -> dict:
         return {"is_success": bool(success), "subgoals": {"coverage_50": coverage > 0.5, "coverage_90": coverage > 0.9},

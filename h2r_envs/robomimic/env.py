@@ -1,10 +1,8 @@
 """Robomimic's Lift, MoveCan (``PickPlaceCan``) and Square (``NutAssemblySquare``) on robosuite 1.5.1.
 
-The settings are those robomimic's image datasets were made with (:data:`ROBOSUITE_KWARGS`, checked
-against a dataset file's ``env_args`` by :func:`check_env_args`): a Panda with the OSC pose controller
-(robosuite's BASIC composite controller, whose arm part is robomimic's ``OSC_POSE`` config), 20 Hz
-control, no reward shaping, cameras ``agentview`` and ``robot0_eye_in_hand`` at 84x84, 400-step
-rollouts. This is our own thin adapter, not robosuite's ``GymWrapper``.
+The settings are those robomimic's image datasets were made with
+(:mod:`h2r_envs.robomimic.robosuite_setup`), with 400-step rollouts. This is our own thin adapter,
+not robosuite's ``GymWrapper``.
 
 * Actions: robosuite's 7-D ``[-1, 1]`` action (end-effector delta position and axis-angle, gripper).
 * Observation: ``pixels[<camera>]`` upright frames and ``agent_pos`` -- robomimic's low-dim robot
@@ -25,161 +23,33 @@ rollouts. This is our own thin adapter, not robosuite's ``GymWrapper``.
 
 from __future__ import annotations
 
-import contextlib
-import logging
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
-from h2r_envs.core import H2REnv, MujocoCameras, SceneLighting
-from h2r_envs.errors import ConfigError
-from h2r_envs.specs import SPECS
-
-#: Geom groups robosuite leaves out of its camera observations (collision meshes).
-COLLISION_GROUPS = (0,)
-
-#: The robosuite environment behind each task name.
-ROBOSUITE_ENVS = {"Lift": "Lift", "MoveCan": "PickPlaceCan", "Square": "NutAssemblySquare"}
-
-#: ``env_kwargs`` robomimic's image datasets carry (minus the controller, see :func:`controller_config`).
-ROBOSUITE_KWARGS: dict[str, Any] = {
-    "robots": "Panda",
-    "control_freq": 20,
-    "reward_shaping": False,
-    "use_object_obs": True,
-    "camera_names": ["agentview", "robot0_eye_in_hand"],
-    "camera_heights": 84,
-    "camera_widths": 84,
-    "camera_depths": False,
-    "ignore_done": True,
-}
-
-#: robomimic's OSC_POSE arm controller (the ``controller_configs`` of its datasets).
-OSC_POSE = {
-    "type": "OSC_POSE", "input_max": 1, "input_min": -1,
-    "output_max": [0.05, 0.05, 0.05, 0.5, 0.5, 0.5], "output_min": [-0.05, -0.05, -0.05, -0.5, -0.5, -0.5],
-    "kp": 150, "damping_ratio": 1, "impedance_mode": "fixed", "kp_limits": [0, 300],
-    "damping_ratio_limits": [0, 10], "position_limits": None, "orientation_limits": None,
-    "uncouple_pos_ori": True, "interpolation": None, "ramp_ratio": 0.2,
-}
-_OSC_KEYS = ("type", "output_max", "output_min", "kp", "damping_ratio", "impedance_mode", "uncouple_pos_ori")
-
-
-def _quiet_robosuite() -> None:
-    """Import robosuite without its start-up notices (private macro file, optional robot models,
-    mink IK) and keep only its errors afterwards (it warns per unused controller part)."""
-    if "robosuite" not in __import__("sys").modules:
-        logging.disable(logging.WARNING)
-        try:
-            import robosuite  # noqa: F401
-        finally:
-            logging.disable(logging.NOTSET)
-    from robosuite.utils.log_utils import ROBOSUITE_DEFAULT_LOGGER
-
-    ROBOSUITE_DEFAULT_LOGGER.setLevel(logging.ERROR)
-
-
-def controller_config() -> dict:
-    """robosuite's composite BASIC controller for the Panda, arm part = robomimic's OSC_POSE."""
-    _quiet_robosuite()
-    from robosuite.controllers import load_composite_controller_config
-
-    cfg = load_composite_controller_config(controller="BASIC")
-    arm = cfg["body_parts"]["right"]
-    arm.update(OSC_POSE)
-    arm["input_type"], arm["input_ref_frame"] = "delta", "base"
-    cfg["body_parts"] = {"right": arm}  # the Panda has no left arm, torso, head, base or legs
-    return cfg
-
-
-def _arm_controller(controller_configs: dict) -> dict:
-    """The arm part of a controller config in either robosuite layout (<= 1.4 part, >= 1.5 composite)."""
-    if "body_parts" in controller_configs:
-        parts = controller_configs["body_parts"]
-        return parts.get("right", parts.get("arms", {}).get("right", {}))
-    return controller_configs
-
-
-def check_env_args(env_args: dict, task: str) -> None:
-    """Raise :class:`ConfigError` unless a robomimic file's ``env_args`` match task ``task``'s settings.
-
-    Checked: the robosuite env name, the robot, the control frequency, reward shaping and the arm
-    controller (type, output ranges, gains, impedance). Camera names and sizes may differ (we
-    re-render at our own), and robosuite versions may differ (the drift report shows the effect).
-    """
-    if task not in ROBOSUITE_ENVS:
-        raise ConfigError(f"unknown robomimic task '{task}' (valid: {', '.join(ROBOSUITE_ENVS)})")
-    name = env_args.get("env_name")
-    if name != ROBOSUITE_ENVS[task]:
-        raise ConfigError(f"the file was recorded on robosuite env '{name}', but h2r/Robomimic-{task}-v0 "
-                          f"is '{ROBOSUITE_ENVS[task]}'")
-    kw = env_args.get("env_kwargs", {})
-    robots = kw.get("robots")
-    robots = [robots] if isinstance(robots, str) else list(robots or [])
-    if robots != ["Panda"]:
-        raise ConfigError(f"the file was recorded with robots {robots}; h2r/Robomimic-{task}-v0 uses ['Panda']")
-    for key in ("control_freq", "reward_shaping"):
-        if key in kw and kw[key] != ROBOSUITE_KWARGS[key]:
-            raise ConfigError(f"the file's {key}={kw[key]!r} differs from ours ({ROBOSUITE_KWARGS[key]!r})")
-    arm = _arm_controller(kw.get("controller_configs", {}))
-    for key in _OSC_KEYS:
-        theirs = arm.get(key, arm.get("damping") if key == "damping_ratio" else None)
-        if theirs is not None and theirs != OSC_POSE[key]:
-            raise ConfigError(f"the file's controller {key}={theirs!r} differs from OSC_POSE's {OSC_POSE[key]!r}")
-
-
-def env_args(task: str) -> dict:
-    """The ``env_args`` attribute a robomimic file recorded on this task carries (robomimic's layout)."""
-    return {"env_name": ROBOSUITE_ENVS[task], "env_version": _robosuite_version(), "type": 1,
-            "env_kwargs": {**ROBOSUITE_KWARGS, "controller_configs": controller_config(),
-                           "has_renderer": False, "has_offscreen_renderer": True, "use_camera_obs": True}}
-
-
-def _robosuite_version() -> str:
-    import robosuite
-
-    return robosuite.__version__
-
-
-@contextlib.contextmanager
-def seeded_global_numpy(seed: int):
-    """Seed NumPy's global generator for the block and restore its previous state afterwards."""
-    saved = np.random.get_state()
-    np.random.seed(seed)
-    try:
-        yield
-    finally:
-        np.random.set_state(saved)
-
-
-def make_robosuite(task: str, **overrides):
-    """The robosuite env of ``task`` with our settings (no renderer; our cameras render)."""
-    _quiet_robosuite()
-    import robosuite
-
-    kwargs = {**ROBOSUITE_KWARGS, "controller_configs": controller_config(), "has_renderer": False,
-              "has_offscreen_renderer": False, "use_camera_obs": False, "hard_reset": False, **overrides}
-    return robosuite.make(ROBOSUITE_ENVS[task], **kwargs)
-
-
-def _spec_for(task: str):
-    for spec in SPECS:
-        if spec.suite == "robomimic" and spec.task == task:
-            return spec
-    raise KeyError(task)
+from h2r_envs.core import H2REnv
+from h2r_envs.lighting import SceneLighting
+from h2r_envs.rendering import MujocoCameras
+from h2r_envs.robomimic.robosuite_setup import COLLISION_GROUPS, make_robosuite, seeded_global_numpy
+from h2r_envs.robomimic.tasks import ObjectReadout
+from h2r_envs.specs import task_spec
 
 
 class RobomimicEnv(H2REnv):
-    """One robomimic task; see the module docstring for the contract details."""
+    """One robomimic task; see the module docstring for the contract details.
 
-    def __init__(self, task: str, *, cameras=None, image_size: int = 84, lighting: str = "default",
-                 obs_mode: str = "pixels", render_mode: str | None = None):
-        spec = _spec_for(task)
-        self.available_cameras, self.default_cameras, self.instruction = spec.cameras, spec.default_cameras, spec.instruction
-        super().__init__(cameras=cameras, image_size=image_size, lighting=lighting, obs_mode=obs_mode,
-                         render_mode=render_mode)
+    Args:
+        task: The task name (``Lift``), fixed by the registered id; its spec names the robosuite env.
+        **options: ``cameras``, ``image_size`` (default 84), ``lighting``, ``obs_mode``, ``lazy_pixels``,
+            ``render_mode``: see :class:`h2r_envs.core.H2REnv`.
+    """
+
+    def __init__(self, task: str, *, image_size: int = 84, **options):
+        spec = task_spec("robomimic", task)
+        super().__init__(spec, image_size=image_size, **options)
         self.task = task
+        self._task = spec.params
         with seeded_global_numpy(0):  # robosuite draws model details (Lift's cube size) at load time
             self._rs = make_robosuite(task)
             self._obs = self._rs.reset()
@@ -268,35 +138,19 @@ class RobomimicEnv(H2REnv):
         self._obs, reward, _, _ = self._rs.step(action.astype(np.float64))
         return float(reward), False, self._sim_evaluate()
 
-    def _object_geoms(self):
-        rs = self._rs
-        if self.task == "Lift":
-            return rs.cube
-        if self.task == "MoveCan":
-            return [g for o in rs.objects for g in o.contact_geoms]
-        return [g for n in rs.nuts for g in n.contact_geoms]
-
     def object_pos(self) -> np.ndarray:
         """World position of the task object (cube, can, square nut)."""
-        rs = self._rs
-        if self.task == "Lift":
-            return np.array(rs.sim.data.body_xpos[rs.cube_body_id])
-        key = "Can" if self.task == "MoveCan" else "SquareNut"
-        return np.array(rs.sim.data.body_xpos[rs.obj_body_id[key]])
+        return np.array(self._rs.sim.data.body_xpos[self._task.object_body(self._rs)])
 
     def _sim_evaluate(self) -> dict[str, Any]:
         rs = self._rs
-        success = bool(rs._check_success())
-        grasped = bool(rs._check_grasp(gripper=self._gripper, object_geoms=self._object_geoms()))
         z = float(self.object_pos()[2])
-        height = z - self._start_z  # above where the object was placed
-        if self.task == "Lift":  # the cube rests ~2 cm above the table; success is 4 cm
-            subgoals = {"grasped": grasped, "lifted": bool(z - rs.table_offset[2] > 0.03)}
-        elif self.task == "MoveCan":
-            subgoals = {"grasped": grasped, "can_picked": bool(grasped and height > 0.05)}
-        else:
-            subgoals = {"grasped": grasped, "nut_lifted": bool(grasped and height > 0.03), "nut_on_peg": success}
-        return {"is_success": success, "subgoals": subgoals}
+        readout = ObjectReadout(
+            success=bool(rs._check_success()),
+            grasped=bool(rs._check_grasp(gripper=self._gripper, object_geoms=self._task.object_geoms(rs))),
+            z=z, height=z - self._start_z)
+        subgoals = {k: bool(v) for k, v in self._task.subgoals(readout, rs).items()}
+        return {"is_success": readout.success, "subgoals": subgoals}
 
     def _render_camera(self, camera: str) -> np.ndarray:
         return self._cameras.render(self._data, camera)

@@ -1,14 +1,80 @@
-"""Policies trained on frozen features. ``POLICIES`` maps a CLI name to its module."""
+"""Policies trained on encoder outputs, behind one registry.
+
+Every module of this package that declares a policy calls :func:`register_policy` with a
+:class:`~h2r_eval.policies.base.PolicySpec` (``bc``, ``dp``, ``act``); installed packages add
+policies through the ``h2r.policies`` entry-point group. Modules are imported on the first lookup,
+and heavy dependencies (lerobot) only when a policy trains or loads.
+
+    >>> from h2r_eval import policies
+    >>> spec = policies.get_policy("bc")
+    >>> actor = spec.train(episodes, spec.make_config(), 0, TrainContext())
+    >>> policies.load_actor(actor.save("out/bc"))   # the same actions under one seed
+"""
 
 from __future__ import annotations
 
-from h2r_envs.errors import UnknownNameError
+import importlib
+import pkgutil
+from pathlib import Path
 
-POLICIES = {"bc": "h2r_eval.policies.bc", "dp": "h2r_eval.policies.chunked", "act": "h2r_eval.policies.chunked"}
+from h2r_base.errors import ConfigError, UnknownNameError
+from h2r_base.plugins import load_entry_points
+from h2r_eval.policies.base import Actor, PolicyConfig, PolicySpec, TrainContext, read_card
+
+__all__ = ["Actor", "PolicyConfig", "PolicySpec", "TrainContext", "get_policy", "load_actor", "policy_names",
+           "register_policy", "unregister_policy"]
+
+PLUGIN_GROUP = "h2r.policies"
+_REGISTRY: dict[str, PolicySpec] = {}
+_discovered = False
 
 
-def check_policy(name: str) -> str:
-    """Return ``name`` if it is a registered policy, else raise with the closest match."""
-    if name not in POLICIES:
-        raise UnknownNameError("policy", name, POLICIES)
-    return name
+def register_policy(spec: PolicySpec) -> PolicySpec:
+    """Add ``spec`` to the registry (an existing name with another spec is an error)."""
+    known = _REGISTRY.get(spec.name)
+    if known is not None and known != spec:
+        raise ConfigError(f"policy '{spec.name}' is already registered")
+    if not isinstance(spec.config(), PolicyConfig):
+        raise ConfigError(f"policy '{spec.name}': config must be a PolicyConfig dataclass")
+    _REGISTRY[spec.name] = spec
+    return spec
+
+
+def unregister_policy(name: str) -> None:
+    """Remove a policy (tests that add toy policies use it)."""
+    _REGISTRY.pop(name, None)
+
+
+def _discover() -> None:
+    global _discovered
+    if _discovered:
+        return
+    _discovered = True
+    for module in pkgutil.iter_modules(__path__):
+        if not module.name.startswith("_"):
+            importlib.import_module(f"{__name__}.{module.name}")
+    load_entry_points(PLUGIN_GROUP)
+
+
+def policy_names() -> list[str]:
+    """Every registered policy name."""
+    _discover()
+    return sorted(_REGISTRY)
+
+
+def get_policy(name: str) -> PolicySpec:
+    """The registered policy ``name``; raises :class:`UnknownNameError` with the closest match."""
+    _discover()
+    if name not in _REGISTRY:
+        raise UnknownNameError("policy", name, _REGISTRY)
+    return _REGISTRY[name]
+
+
+def load_actor(path: str | Path, encoder=None) -> Actor:
+    """Load an actor saved by ``Actor.save``; its card names the policy.
+
+    ``encoder`` is needed only by policies that carry the encoder's network (fine-tuned ones); they
+    rebuild it from the card when it is not given.
+    """
+    card = read_card(path)
+    return get_policy(card["policy"]).load(Path(path), card, encoder)

@@ -11,15 +11,22 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
 from torch import nn
-from tqdm.auto import tqdm
+
+from h2r_base.errors import ConfigError
+from h2r_eval.policies import register_policy
+from h2r_eval.policies.base import Actor, PolicyConfig, PolicySpec, TrainContext, write_card
+from h2r_eval.policies.training import run_epochs
+
+WEIGHTS_FILE = "model.safetensors"
 
 
 @dataclass(frozen=True)
-class BCConfig:
+class BCConfig(PolicyConfig):
     """Training settings of the BC policy."""
 
     hidden_sizes: tuple[int, ...] = (256, 256, 256)
@@ -32,6 +39,11 @@ class BCConfig:
     """Frames per gradient step."""
     lr: float = 1e-3
     """Adam learning rate."""
+
+    def validate(self) -> BCConfig:
+        if self.epochs < 0 or self.batch_size < 2 or self.history_window < 1 or self.lr <= 0:
+            raise ConfigError("bc needs epochs >= 0, batch_size >= 2, history_window >= 1 and lr > 0")
+        return self
 
 
 def flare_fuse(embeddings: np.ndarray, window: int) -> np.ndarray:
@@ -95,39 +107,37 @@ def train_bc(episodes: list[dict[str, np.ndarray]], config: BCConfig, *, seed: i
         policy = BCPolicy(x.shape[1], y.shape[1], config.hidden_sizes)
     opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
     loss_fn = nn.MSELoss()
-    losses = []
+
+    def step(idx: torch.Tensor) -> float:
+        opt.zero_grad()
+        loss = loss_fn(policy(x_t[idx]), y_t[idx])
+        loss.backward()
+        opt.step()
+        return loss.detach().item()
+
     policy.train()
-    bar = tqdm(range(config.epochs), desc=desc, unit="epoch", disable=not progress, leave=False)
-    for _ in bar:
-        order = torch.randperm(len(x_t), generator=gen)
-        total, batches = 0.0, 0
-        for i in range(0, len(order), config.batch_size):
-            idx = order[i : i + config.batch_size]
-            if len(idx) < 2:  # BatchNorm needs two samples
-                continue
-            opt.zero_grad()
-            loss = loss_fn(policy(x_t[idx]), y_t[idx])
-            loss.backward()
-            opt.step()
-            total += loss.detach().item()
-            batches += 1
-        losses.append(total / max(batches, 1))
-        bar.set_postfix(loss=f"{losses[-1]:.4f}")
+    losses = run_epochs(len(x_t), step, epochs=config.epochs, batch_size=config.batch_size, generator=gen,
+                        progress=progress, desc=desc, min_batch=2)  # BatchNorm needs two samples
     policy.eval()
     return policy, losses
 
 
-class BCActor:
+class BCActor(Actor):
     """Runs a trained :class:`BCPolicy` step by step on a batch of envs, keeping each env's history."""
 
-    def __init__(self, policy: BCPolicy, window: int):
-        self.policy, self.window = policy, window
+    reads = "features"
+
+    def __init__(self, policy: BCPolicy, config: BCConfig, *, losses: list[float] | None = None,
+                 card: dict | None = None):
+        self.policy, self.config, self.window = policy, config, config.history_window
+        self.losses = list(losses or [])
+        self.card = dict(card or {})
         self._hist: list[list[np.ndarray]] = []
 
     def reset(self, n: int) -> None:
         self._hist = [[] for _ in range(n)]
 
-    def act(self, slots: list[int], embeddings: np.ndarray, agent_pos: np.ndarray) -> np.ndarray:
+    def act(self, slots: Sequence[int], embeddings: np.ndarray, agent_pos: np.ndarray) -> np.ndarray:
         """Actions ``(len(slots), A)`` for the envs in ``slots`` given this step's embeddings ``(B, D)``."""
         rows = []
         for slot, emb in zip(slots, embeddings):
@@ -140,3 +150,35 @@ class BCActor:
         x = np.concatenate([np.stack(rows), agent_pos.astype(np.float32)], axis=1)
         with torch.inference_mode():
             return self.policy(torch.from_numpy(x)).numpy()
+
+    def save(self, path: str | Path) -> Path:
+        """The MLP's weights as safetensors plus the card (config, layer sizes, encoder)."""
+        from safetensors.torch import save_file
+
+        path = Path(path)
+        path.mkdir(parents=True, exist_ok=True)
+        save_file({k: v.contiguous() for k, v in self.policy.state_dict().items()}, str(path / WEIGHTS_FILE))
+        return write_card(path, "bc", self.config, in_dim=self.policy.in_dim, action_dim=self.policy.action_dim,
+                          **self.card)
+
+
+def _train(episodes: list[dict], config: BCConfig, seed: int, context: TrainContext) -> BCActor:
+    policy, losses = train_bc(episodes, config, seed=seed, progress=context.progress, desc=context.desc)
+    card = {"encoder": context.encoder.describe() if context.encoder is not None else None,
+            "cameras": list(context.cameras)}
+    return BCActor(policy, config, losses=losses, card=card)
+
+
+def _load(path: Path, card: dict, encoder=None) -> BCActor:
+    from safetensors.torch import load_file
+
+    config = SPEC.make_config((card["config"], True))
+    policy = BCPolicy(card["in_dim"], card["action_dim"], config.hidden_sizes)
+    policy.load_state_dict(load_file(str(path / WEIGHTS_FILE)), strict=True)
+    policy.eval()
+    return BCActor(policy, config, card={k: card[k] for k in ("encoder", "cameras") if k in card})
+
+
+SPEC = register_policy(PolicySpec(
+    "bc", BCConfig, _train, _load,
+    summary="CortexBench's BatchNorm MLP on FLARE-fused features of the last frames plus proprioception"))

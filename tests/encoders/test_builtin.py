@@ -7,7 +7,7 @@ import pytest
 import torch
 
 import encoders
-from h2r_envs.errors import ConfigError, UnknownNameError
+from h2r_base.errors import ConfigError, UnknownNameError
 
 
 @pytest.mark.parametrize("name,dim,tokens", [("random-vit-tiny", 192, 16), ("random-resnet18", 512, 4)])

@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import pytest
 
 import encoders
 from encoders.cards import load_card, zoo_cards
-from h2r_envs.errors import ConfigError
-
-TABLES = Path(__file__).resolve().parents[2].parent / "shared" / "paper" / "tables.json"
+from h2r_base.errors import ConfigError
+from h2r_eval.tables import paper_rows as table_rows
+from h2r_eval.tables import paper_tables
 
 PAPER_CARDS = [
     "mae-ssv2", "mae-h2r", "r3m-ssv2", "r3m-h2r", "mae-ego4d", "mae-ego4d-h2r", "r3m-ego4d", "r3m-ego4d-h2r",
@@ -23,25 +20,10 @@ BASELINES = ["r3m-resnet50", "mvp-vit-b", "vc1-vit-b"]
 
 
 def paper_rows() -> set[tuple[str, str]]:
-    """Every (table, encoder row) of tables.json, whatever the table's nesting."""
-    tables = json.loads(TABLES.read_text())["tables"]
-    rows = set()
-    for name, table in tables.items():
-        if name == "sub_goal":  # rows are tasks; encoders are the innermost keys
-            for task in table["rows"].values():
-                for per_encoder in task.values():
-                    rows |= {(name, enc) for enc in per_encoder}
-            continue
-        for key, value in table.items():
-            if key == "rows":
-                rows |= {(name, r) for r in value}
-            elif key.startswith("rows_by_"):
-                for group in value.values():
-                    rows |= {(name, r) for r in group}
-    return rows
+    """Every (table, encoder row) of the paper's tables (the packaged copy), whatever the table's nesting."""
+    return {(name, row) for name in paper_tables()["tables"] for row in table_rows(name)}
 
 
-@pytest.mark.skipif(not TABLES.exists(), reason="needs ../shared/paper/tables.json beside the checkout")
 def test_every_paper_row_maps_to_exactly_one_card():
     owners: dict[tuple[str, str], list[str]] = {}
     for card in zoo_cards().values():

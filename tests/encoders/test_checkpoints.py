@@ -17,7 +17,7 @@ import torchvision
 
 import encoders
 from encoders.checkpoints import CheckpointError, UnsafeCheckpointError
-from tests.encoders.checkpoint_layouts import HF_VIT, LAYOUTS, MAE_DECODER, VIT_ENCODER, expand
+from tests.encoders.checkpoint_layouts import HF_VIT, LAYOUTS, VIT_ENCODER, expand
 
 SMALL = {"D": 64, "L": 2, "P": 16, "N": 4, "Dd": 32, "Ld": 1, "H": 16, "T": 24}
 SMALL_HEADS = 2

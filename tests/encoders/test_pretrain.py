@@ -1,5 +1,6 @@
 """MAE and R3M pre-training on CPU: the loss falls, the output loads through encoders.make, and a
-killed run resumes from its saved state."""
+killed run resumes from its saved state. Demo-store episodes reach the trainer through the harness
+(``h2r_eval.pretraining``); frame folders and video files through ``encoders.pretrain`` alone."""
 
 from __future__ import annotations
 
@@ -12,11 +13,11 @@ import torch
 import encoders
 from encoders.pretrain.data import load_videos, read_labels
 from encoders.pretrain.r3m import sample_five
-from encoders.pretrain.run import pretrain
 from encoders.pretrain.text import HashedBagOfWords
+from h2r_base.errors import ConfigError
 from h2r_eval.cli import main
 from h2r_eval.data import DemoStore
-from h2r_envs.errors import ConfigError
+from h2r_eval.pretraining import pretrain
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +109,7 @@ def test_r3m_sampling_and_text_fallback():
 def test_pretrain_errors():
     with pytest.raises(ConfigError, match="--data is required"):
         pretrain("mae", "smoke")
-    from h2r_envs.errors import UnknownNameError
+    from h2r_base.errors import UnknownNameError
 
     with pytest.raises(UnknownNameError, match="did you mean 'smoke'"):
         pretrain("mae", "smok")

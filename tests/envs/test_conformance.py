@@ -1,4 +1,9 @@
-"""Registry-wide conformance: every h2r/ id passes Gymnasium's and stable-baselines3's checkers."""
+"""Registry-wide conformance: every h2r/ id (read from Gymnasium's registry) meets the env contract.
+
+Gymnasium's and stable-baselines3's checkers, the info layout the task's spec declares, lazy pixels
+with a true observation space, and the task's expert. A task added through the task seam -- by a
+suite folder or an installed ``h2r.suites`` plugin -- is checked here with no other edit.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +15,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
+from h2r_envs import experts, get_spec
 from h2r_envs.core import FlatDictObservation
 from tests.conftest import h2r_ids
 
@@ -50,6 +56,55 @@ def test_sb3_check_env_flat_dict_warnings_are_errors(env_id):
             sb3_check_env(env, warn=True)
         obs, _ = env.reset(seed=0)
         assert set(obs) == {f"pixels/{c}" for c in env.unwrapped.cameras} | {"agent_pos"}
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_info_is_the_declared_layout(env_id):
+    spec = get_spec(env_id)
+    env = gym.make(env_id, obs_mode="state")
+    try:
+        _, first = env.reset(seed=0)
+        for info in (first, env.step(env.action_space.sample())[-1]):
+            assert list(info["subgoals"]) == list(spec.subgoals)
+            assert all(type(v) is bool for v in info["subgoals"].values()) and type(info["is_success"]) is bool
+            assert info["task"] == spec.instruction and isinstance(info["physics_warnings"], int)
+            assert all(np.isfinite(float(info[m.info_key])) for m in spec.metrics)
+        assert env.spec.max_episode_steps == spec.max_episode_steps
+        assert set(spec.default_cameras) <= set(env.unwrapped.available_cameras)
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_lazy_pixels_keep_the_space_true_and_render_the_same_frames(env_id):
+    lazy, eager = gym.make(env_id, image_size=48, lazy_pixels=True), gym.make(env_id, image_size=48)
+    try:
+        obs, _ = lazy.reset(seed=3)
+        ref, _ = eager.reset(seed=3)
+        assert set(obs) == {"agent_pos"} and lazy.observation_space.contains(obs)
+        gym_check_env(lazy.unwrapped, skip_render_check=True)
+        obs, _ = lazy.reset(seed=3)
+        for cam, frame in lazy.unwrapped.render_pixels().items():
+            np.testing.assert_array_equal(frame, ref["pixels"][cam])
+        np.testing.assert_array_equal(obs["agent_pos"], ref["agent_pos"])
+    finally:
+        lazy.close()
+        eager.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_expert_solves_the_first_seeds(env_id):
+    env = gym.make(env_id, obs_mode="state")
+    expert = experts.make(env_id)
+    try:
+        for seed in (0, 1):
+            steps = list(experts.run_expert(env, expert, seed))
+            assert steps[-1].info["is_success"], f"expert failed on seed {seed}"
+            reached = {k for s in steps for k, v in s.info["subgoals"].items() if v}
+            assert reached, "some subgoal must be reached on the way to success"
+            assert all(np.abs(s.action).max() <= 1.0 for s in steps), "expert actions stay in [-1, 1]"
     finally:
         env.close()
 

@@ -6,8 +6,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from h2r_base.errors import ConfigError, InvalidActionError, UnknownNameError
 from h2r_envs import experts
-from h2r_envs.errors import ConfigError, InvalidActionError, UnknownNameError
 
 ASSEMBLY = "h2r/CortexBench-Assembly-v0"
 
@@ -45,7 +45,7 @@ def test_corner_camera_is_upright(env):
     # and table legs, the top rows the dark background. MetaWorld's raw image has it reversed.
     obs, _ = env.reset(seed=0)
     img = obs["pixels"]["corner2"].astype(float)
-    raw = env.unwrapped._cameras._renderer
+    raw = env.unwrapped._cameras.renderer
     raw.update_scene(env.unwrapped.metaworld_env.data, camera="corner2")
     raw_img = raw.render().astype(float)
     np.testing.assert_array_equal(img, raw_img[::-1, ::-1])
@@ -110,24 +110,6 @@ def test_state_mode_and_seeding():
     np.testing.assert_array_equal(a, b)
     assert a.dtype == np.float32 and a.shape == (39,)
     np.testing.assert_array_equal(a[36:39], e.unwrapped.metaworld_env._target_pos.astype(np.float32))
-    e.close()
-
-
-@pytest.mark.parametrize("env_id", ["h2r/CortexBench-Assembly-v0", "h2r/CortexBench-ButtonPress-v0", "h2r/CortexBench-Hammer-v0"])
-def test_expert_succeeds_and_reports_subgoals(env_id):
-    e = gym.make(env_id, obs_mode="state")
-    ex = experts.make(env_id)
-    for seed in (0, 1):
-        obs, info = e.reset(seed=seed)
-        ex.reset(e)
-        reached = set()
-        for _ in range(500):
-            obs, _, _, trunc, info = e.step(ex(obs, info))
-            reached |= {k for k, v in info["subgoals"].items() if v}
-            if info["is_success"] or trunc:
-                break
-        assert info["is_success"], f"expert failed on seed {seed}"
-        assert reached, "some subgoal must be reached on the way to success"
     e.close()
 
 

@@ -1,12 +1,9 @@
-"""PushT behind the contract: action mapping, coverage, subgoals, lighting, and its offline expert."""
+"""PushT behind the contract: action mapping, coverage, subgoals and lighting (its expert: the conformance test)."""
 
 from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
-import pytest
-
-from h2r_envs import experts
 
 ENV = "h2r/PushT-PushT-v0"
 
@@ -29,20 +26,3 @@ def test_lighting_changes_colours_not_the_task():
     ob, _ = b.reset(seed=3)
     np.testing.assert_array_equal(a.unwrapped.privileged_state(), b.unwrapped.privileged_state())
     assert ob["pixels"]["top"].mean() < oa["pixels"]["top"].mean()
-
-
-@pytest.mark.parametrize("seed", [0, 1])
-def test_expert_reaches_the_target(seed):
-    env = gym.make(ENV, obs_mode="state")
-    expert = experts.make(ENV)
-    obs, info = env.reset(seed=seed)
-    expert.reset(env)
-    coverages = []
-    for _ in range(300):
-        obs, _, _, trunc, info = env.step(expert(obs, info))
-        coverages.append(info["coverage"])
-        if info["is_success"] or trunc:
-            break
-    assert info["is_success"] and coverages[-1] > 0.95
-    assert any(c > 0.5 for c in coverages)
-    env.close()

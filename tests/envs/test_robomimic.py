@@ -11,17 +11,18 @@ import h5py
 import numpy as np
 import pytest
 
-import h2r_envs  # noqa: F401
-from h2r_envs.errors import ConfigError
+import h2r_envs
+from h2r_base.errors import ConfigError
 from h2r_envs.experts import make as make_expert
-from h2r_envs.robomimic.env import ROBOSUITE_KWARGS, check_env_args, env_args
+from h2r_envs.experts import run_expert
+from h2r_envs.robomimic.robosuite_setup import ROBOSUITE_KWARGS, check_env_args, env_args
 
 LIFT = "h2r/Robomimic-Lift-v0"
 
 
 def _rollout_file(tmp_path, n_demos=3, steps=30, *, foreign_paths=True):
     """A robomimic-layout file from short real expert rollouts (robosuite's own state format)."""
-    from h2r_eval.importers import write_robomimic
+    from h2r_eval.importers.robomimic import write_robomimic
 
     env = gym.make(LIFT, obs_mode="state")
     base, expert = env.unwrapped, make_expert(LIFT)
@@ -86,32 +87,22 @@ def test_reset_seed_alone_fixes_the_episode_and_leaves_global_numpy_alone():
 
 
 @pytest.mark.parametrize("task", ["Lift", "MoveCan", "Square"])
-def test_expert_solves_the_first_seeds(task):
+def test_expert_passes_every_subgoal_on_the_way(task):
     env_id = f"h2r/Robomimic-{task}-v0"
     env = gym.make(env_id, obs_mode="state")
-    expert = make_expert(env_id)
-    seen = {}
-    for seed in range(2):
-        obs, info = env.reset(seed=seed)
-        expert.reset(env)
-        for _ in range(400):
-            obs, _, _, trunc, info = env.step(expert.act(obs, info))
-            for k, v in info["subgoals"].items():
-                seen[k] = seen.get(k, False) or v
-            if info["is_success"] or trunc:
-                break
-        assert info["is_success"], f"{task} expert failed on seed {seed}"
-    assert seen["grasped"] and all(seen.values()), seen  # every subgoal passed on the way to success
+    steps = list(run_expert(env, make_expert(env_id), 0))
     env.close()
+    seen = {k for s in steps for k, v in s.info["subgoals"].items() if v}
+    assert steps[-1].info["is_success"] and seen == set(h2r_envs.get_spec(env_id).subgoals), seen
 
 
 def test_import_rerenders_tracks_states_and_keeps_success(tmp_path):
     from h2r_eval.data import DemoStore
-    from h2r_eval.importers import import_robomimic
+    from h2r_eval.importers import importer
 
     path, episodes = _rollout_file(tmp_path)
     store = DemoStore(tmp_path / "store")
-    demo_set, reports = import_robomimic(path, LIFT, store=store, progress=False)
+    demo_set, reports = importer("robomimic").import_file(path, LIFT, store=store, progress=False)
     assert [r.name for r in reports] == ["demo_0", "demo_1", "demo_2"]
     for seed, (report, ep) in enumerate(zip(reports, episodes)):
         got = demo_set.episode(seed)
@@ -146,7 +137,7 @@ def test_import_into_another_task_or_a_bad_file_exits_2(tmp_path):
 
 def test_frames_are_robosuites_camera_observations_upright():
     """Our fast renderer shows what robosuite's own camera observations show, turned upright."""
-    from h2r_envs.robomimic.env import make_robosuite
+    from h2r_envs.robomimic.robosuite_setup import make_robosuite
 
     env = gym.make(LIFT)
     obs, _ = env.reset(seed=0)
@@ -176,6 +167,8 @@ def test_bc_smoke_run_through_the_harness(tmp_path):
     assert len(cell["episodes"]) == 2 and set(cell["episodes"][0]["subgoals"]) == {"grasped", "lifted"}
     assert record.data["config"]["cameras"][LIFT] == ["agentview", "robot0_eye_in_hand"]
     assert record.data["counters"]["frames_encoded"] > 0
-    assert PRESETS["paper"].for_suite("robomimic").epochs == 200
-    assert PRESETS["paper"].for_suite("robomimic").n_eval_episodes == 200
-    assert PRESETS["paper"].for_suite("cortexbench").epochs == 100
+    paper = RunRequest(encoder="random-vit-tiny", suite="robomimic", policy="bc", preset=PRESETS["paper"])
+    lift, hammer = h2r_envs.get_spec(LIFT), h2r_envs.get_spec("h2r/CortexBench-Hammer-v0")
+    assert paper.policy_config(lift).epochs == 200 and PRESETS["paper"].for_task(lift).n_eval_episodes == 200
+    assert paper.policy_config(hammer).epochs == 100 and PRESETS["paper"].for_task(hammer).n_eval_episodes == 25
+    assert PRESETS["quick"].for_task(lift).image_size == 84 and PRESETS["quick"].for_task(hammer).image_size == 112

@@ -24,11 +24,12 @@ def test_bc_fits_a_linear_map_and_actor_matches_training_inputs():
         feats = rng.normal(size=(60, 5)).astype(np.float32)
         pos = rng.normal(size=(60, 2)).astype(np.float32)
         episodes.append({"features": feats, "agent_pos": pos, "actions": np.tanh(policy_inputs(feats, pos, 3) @ w / 4)})
-    policy, losses = train_bc(episodes, BCConfig(epochs=60, batch_size=32), seed=0, progress=False)
+    config = BCConfig(epochs=60, batch_size=32)
+    policy, losses = train_bc(episodes, config, seed=0, progress=False)
     assert losses[-1] < 0.2 * losses[0]
     again, losses2 = train_bc(episodes, BCConfig(epochs=60, batch_size=32), seed=0, progress=False)
     assert losses2 == losses, "same seed, same training"
-    actor = BCActor(policy, 3)
+    actor = BCActor(policy, config)
     actor.reset(1)
     ep = episodes[0]
     import torch
@@ -54,10 +55,10 @@ def test_wilson_rejects_bad_counts():
 
 
 def test_pusht_score_is_the_mean_of_max_coverage():
-    from h2r_eval.report import markdown_table, pusht_score
+    from h2r_eval.report import markdown_table, metric_means
 
     run = {"config": {"encoder": "e", "policy": "bc", "preset": "smoke", "tasks": ["h2r/PushT-PushT-v0"]},
            "results": {"h2r/PushT-PushT-v0": {"0": {"episodes": [
                {"success": True, "max_coverage": 0.97}, {"success": False, "max_coverage": 0.41}]}}}}
-    assert pusht_score(run, "h2r/PushT-PushT-v0") == pytest.approx(0.69)
+    assert metric_means(run, "h2r/PushT-PushT-v0") == {"score": pytest.approx(0.69)}
     assert "50.0 [9.5, 90.5]; score 0.690" in markdown_table([run])

@@ -8,10 +8,21 @@ import pytest
 import torch
 
 import encoders
+from h2r_base.errors import ConfigError
 from h2r_eval.pipeline import RunRequest, run
-from h2r_eval.policies.chunked import ChunkedConfig, Standardiser, TrainingFrames, load_actor, train_chunked
+from h2r_eval.policies import get_policy, load_actor
+from h2r_eval.policies.act import ACTConfig
+from h2r_eval.policies.base import TrainContext
+from h2r_eval.policies.chunked import TrainingFrames
+from h2r_eval.policies.dp import DPConfig
+from h2r_eval.policies.training import Standardiser
 from h2r_eval.presets import PRESETS
-from h2r_envs.errors import ConfigError
+
+
+def train(kind, episodes, seed=0, encoder=None, **settings):
+    """Train the registered policy ``kind`` with ``settings`` over its defaults."""
+    spec = get_policy(kind)
+    return spec.train(episodes, spec.make_config((settings, True)), seed, TrainContext(encoder=encoder, progress=False))
 
 
 def _episodes(rng, n=3, t=30, d=6):
@@ -47,8 +58,8 @@ def test_policies_are_lerobots_and_train(kind):
     from lerobot.policies.diffusion.modeling_diffusion import DiffusionPolicy
 
     cls = DiffusionPolicy if kind == "dp" else ACTPolicy
-    actor, losses = train_chunked(_episodes(np.random.default_rng(0)), ChunkedConfig(kind, epochs=3, batch_size=16),
-                                  seed=0, progress=False)
+    actor = train(kind, _episodes(np.random.default_rng(0)), epochs=3, batch_size=16)
+    losses = actor.losses
     assert type(actor.policy) is cls
     assert type(actor.policy).select_action is cls.select_action, "select_action must be lerobot's own"
     assert losses[-1] < losses[0]
@@ -62,8 +73,7 @@ def test_dp_samples_follow_lerobots_windows():
     ep = {"features": np.arange(5, dtype=np.float32)[:, None], "agent_pos": np.zeros((5, 1), np.float32),
           "actions": np.arange(5, dtype=np.float32)[:, None]}
     ident = Standardiser(mean=[0.0], std=[1.0])
-    data = TrainingFrames([ep], ChunkedConfig("dp", dp_horizon=4, dp_obs_steps=2, dp_action_steps=2),
-                          {"state": ident, "features": ident})
+    data = TrainingFrames([ep], DPConfig(horizon=4, obs_steps=2, action_steps=2), {"state": ident, "features": ident})
     batch = data.batch(torch.arange(5))
     # frame 0: observations (0, 0) [clamped]; actions from t-1: (-1 pad, 0, 1, 2)
     assert batch["observation.environment_state"][0, :, 0].tolist() == [0.0, 0.0]
@@ -87,7 +97,7 @@ def _same_actions(actor, other, obs_fn, steps=10, n=2):
 @pytest.mark.parametrize("kind", ["dp", "act"])
 def test_saved_and_reloaded_policy_gives_identical_actions(kind, tmp_path):
     rng = np.random.default_rng(1)
-    actor, _ = train_chunked(_episodes(rng), ChunkedConfig(kind, epochs=2, batch_size=16), seed=0, progress=False)
+    actor = train(kind, _episodes(rng), epochs=2, batch_size=16)
     path = actor.save(tmp_path / kind)
     assert (path / "config.json").is_file() and (path / "model.safetensors").is_file()
     reloaded = load_actor(path)
@@ -106,10 +116,10 @@ def test_act_on_spatial_tokens_with_temporal_ensembling(tmp_path):
     from lerobot.policies.act.modeling_act import ACTPolicy
 
     rng = np.random.default_rng(2)
-    cfg = ChunkedConfig("act", epochs=3, batch_size=16, inputs="tokens", act_temporal_ensemble=0.01, act_chunk=8,
-                        act_dim_model=64)
-    actor, losses = train_chunked(_token_episodes(rng), cfg, seed=0, progress=False)
-    assert type(actor.policy) is ACTPolicy and actor.inputs == "tokens"
+    actor = train("act", _token_episodes(rng), epochs=3, batch_size=16, inputs="tokens", temporal_ensemble=0.01,
+                  chunk_size=8, dim_model=64)
+    losses = actor.losses
+    assert type(actor.policy) is ACTPolicy and actor.reads == "tokens"
     assert actor.policy.config.temporal_ensemble_coeff == 0.01 and actor.policy.config.n_action_steps == 1
     assert actor.policy.model.encoder_img_feat_input_proj.in_channels == 8  # the tokens' width
     assert losses[-1] < losses[0]
@@ -128,13 +138,14 @@ def test_act_on_spatial_tokens_with_temporal_ensembling(tmp_path):
 def test_finetune_trains_the_encoder_inside_lerobots_policy(kind, tmp_path):
     enc = encoders.make("random-vit-tiny", input_size=32)
     before = {k: v.clone() for k, v in enc.model.state_dict().items()}
-    cfg = ChunkedConfig(kind, epochs=1, batch_size=8, mode="finetune", act_dim_model=64, act_chunk=4)
-    actor, _ = train_chunked(_pixel_episodes(np.random.default_rng(3)), cfg, seed=0, encoder=enc, progress=False)
+    extra = {"dim_model": 64, "chunk_size": 4} if kind == "act" else {}
+    actor = train(kind, _pixel_episodes(np.random.default_rng(3)), encoder=enc, epochs=1, batch_size=8,
+                  mode="finetune", **extra)
     inner = actor.policy.diffusion.rgb_encoder if kind == "dp" else actor.policy.model.backbone
     after = inner.net.state_dict()
     assert any(not torch.equal(before[k], after[k]) for k in before), "the encoder's weights must train"
     assert all(torch.equal(before[k], v) for k, v in enc.model.state_dict().items()), "the frozen encoder is untouched"
-    assert actor.inputs == "pixels"
+    assert actor.reads == "pixels"
     reloaded = load_actor(actor.save(tmp_path / kind), encoder=enc)
     frames = np.random.default_rng(4).integers(0, 256, size=(4, 2, 32, 32, 3), dtype=np.uint8)
     a, b = _same_actions(actor, reloaded, lambda k: {"top": frames[k]}, steps=4)
@@ -143,16 +154,21 @@ def test_finetune_trains_the_encoder_inside_lerobots_policy(kind, tmp_path):
 
 def test_bad_settings_are_one_line_errors():
     with pytest.raises(ConfigError, match="ACT only"):
-        ChunkedConfig("dp", inputs="tokens").validate()
+        DPConfig(inputs="tokens").validate()
+    with pytest.raises(ConfigError, match="has no option 'temporal_ensemble'"):
+        get_policy("dp").make_config(({"temporal_ensemble": 0.01}, True))
     with pytest.raises(ConfigError, match="temporal ensembling"):
-        ChunkedConfig("dp", act_temporal_ensemble=0.01).validate()
+        ACTConfig(temporal_ensemble=-1.0).validate()
     with pytest.raises(ConfigError, match="device must be"):
-        ChunkedConfig("dp", device="tpu").validate()
+        DPConfig(device="tpu").validate()
     with pytest.raises(ConfigError, match="mode must be one of"):
-        ChunkedConfig("act", mode="frozenn").validate()
-    with pytest.raises(ConfigError, match="not bc"):
+        ACTConfig(mode="frozenn").validate()
+    with pytest.raises(ConfigError, match="policy 'bc' has no option 'mode'"):
         RunRequest(encoder="random-vit-tiny", suite="pusht", policy="bc", preset=PRESETS["smoke"],
-                   mode="finetune").validate()
+                   policy_options={"mode": "finetune"}).validate()
+    with pytest.raises(ConfigError, match="reads no pixels"):
+        run(RunRequest(encoder="oracle-state", suite="pusht", policy="act", preset=PRESETS["smoke"],
+                       policy_options={"inputs": "tokens"}, progress=False))
     with pytest.raises(ConfigError, match="no saved h2r policy"):
         load_actor("/nonexistent/policy")
 
@@ -164,7 +180,8 @@ def test_smoke_runs_end_to_end(kind, tmp_path):
     episodes = record.data["results"]["h2r/PushT-PushT-v0"]["0"]["episodes"]
     assert len(episodes) == 2 and all(0 <= e["max_coverage"] <= 1 for e in episodes)
     assert record.data["config"]["policy"] == kind
-    assert record.data["config"]["policy_settings"]["mode"] == "frozen"
+    assert record.data["config"]["policy_settings"]["h2r/PushT-PushT-v0"]["mode"] == "frozen"
+    assert record.data["config"]["policy_settings"]["h2r/PushT-PushT-v0"]["epochs"] == 1  # the smoke preset
     saved = tmp_path / "policies" / record.id / "PushT-seed0"
     assert load_actor(saved).card["encoder"]["fingerprint"] == record.data["config"]["encoder_fingerprint"]
 
@@ -172,22 +189,43 @@ def test_smoke_runs_end_to_end(kind, tmp_path):
 @pytest.mark.parametrize("kind", ["dp", "act"])
 def test_lazy_rollout_matches_encoding_every_step(kind):
     """Rendering / encoding only when a chunk is planned gives the same episodes, with fewer frames."""
-    from h2r_eval.rollout import evaluate
+    from h2r_eval.rollout import EvalSettings, evaluate
 
     enc = encoders.make("random-vit-tiny", input_size=32)
     rng = np.random.default_rng(5)
     eps = [{"features": rng.normal(size=(20, enc.dim)).astype(np.float32),
             "agent_pos": rng.uniform(0, 512, size=(20, 2)).astype(np.float32),
             "actions": rng.uniform(-1, 1, size=(20, 2)).astype(np.float32)} for _ in range(2)]
-    actor, _ = train_chunked(eps, ChunkedConfig(kind, epochs=1, batch_size=16, act_dim_model=64, act_chunk=5),
-                             seed=0, progress=False)
+    extra = {"dim_model": 64, "chunk_size": 5} if kind == "act" else {}
+    actor = train(kind, eps, epochs=1, batch_size=16, **extra)
     results = []
     for lazy in (True, False):
         torch.manual_seed(0)
-        recs, timings, frames = evaluate("h2r/PushT-PushT-v0", enc, actor, [100000, 100001], cameras=("top",),
-                                         image_size=32, max_episode_steps=16, n_envs=2, progress=False, lazy=lazy)
-        results.append((recs, frames))
+        settings = EvalSettings(cameras=("top",), image_size=32, max_episode_steps=16, n_envs=2, lazy=lazy)
+        result = evaluate("h2r/PushT-PushT-v0", enc, actor, [100000, 100001], settings, progress=False)
+        results.append((result.episodes, result.frames_encoded))
     assert results[0][0] == results[1][0]
     assert results[1][1] == 2 * 16
     # DP reads the 2 frames ending each 8-step chunk (4 per env), ACT 1 frame per 5-step chunk (4 per env)
     assert results[0][1] == 2 * 4
+
+
+def test_dp_evaluation_is_the_same_whatever_the_global_torch_seed():
+    """torch seeds its global generator at random per process; DP's sampling must not inherit that."""
+    from h2r_eval.rollout import EvalSettings, evaluate
+
+    enc = encoders.make("random-vit-tiny", input_size=32)
+    rng = np.random.default_rng(6)
+    eps = [{"features": rng.normal(size=(20, enc.dim)).astype(np.float32),
+            "agent_pos": rng.uniform(0, 512, size=(20, 2)).astype(np.float32),
+            "actions": rng.uniform(-1, 1, size=(20, 2)).astype(np.float32)} for _ in range(2)]
+    actor = train("dp", eps, epochs=1, batch_size=16)
+    settings = EvalSettings(cameras=("top",), image_size=32, max_episode_steps=12, n_envs=2)
+    runs = []
+    for global_seed in (1, 2):
+        torch.manual_seed(global_seed)
+        runs.append(evaluate("h2r/PushT-PushT-v0", enc, actor, [100000, 100001], settings, progress=False).episodes)
+        after = torch.rand(1)
+    assert runs[0] == runs[1]
+    torch.manual_seed(2)
+    assert torch.equal(after, torch.rand(1)), "the caller's generator is left as it was"

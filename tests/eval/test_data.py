@@ -6,8 +6,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from h2r_eval.data import DemoStore, Episode, record_episode
 from h2r_envs import experts
+from h2r_eval.data import DemoStore, Episode, record_episode
 
 ENV = "h2r/CortexBench-ButtonPress-v0"
 
@@ -67,8 +67,8 @@ def test_lerobot_export_round_trip(store, tmp_path):
 
 
 def test_export_refuses_an_existing_directory(store, tmp_path):
+    from h2r_base.errors import ConfigError
     from h2r_eval.export import export_lerobot
-    from h2r_envs.errors import ConfigError
 
     demo_set, _ = store.record(ENV, [0], cameras=("corner2",), image_size=48, progress=False)
     (tmp_path / "ds").mkdir()

@@ -1,5 +1,7 @@
 """Scripted experts for the robomimic tasks: end-effector waypoints through the OSC pose controller.
 
+One class per task (``<Task>Expert``, named by the task's spec) on shared waypoint machinery.
+
 Each task is a short list of phases (approach above the object, descend, close, lift, carry, place).
 Every step the expert reads the end-effector site pose and the object poses from the simulator,
 aims for the phase's target pose and sends robosuite's 7-D delta action: position error / 2 cm and
@@ -45,12 +47,9 @@ def _wrap(a: float, period: float) -> float:
 
 
 class RobomimicExpert(Expert):
-    """Waypoint expert for ``Lift``, ``MoveCan`` and ``Square``."""
+    """The shared waypoint machinery; one subclass per task implements :meth:`act`."""
 
     version = "1"
-
-    def __init__(self, task: str):
-        self.task = task
 
     def reset(self, env) -> None:
         super().reset(env)
@@ -60,8 +59,6 @@ class RobomimicExpert(Expert):
         self._r0 = self._eef_rot().copy()  # gripper pointing down, as after reset
         self._phase, self._count = 0, 0
         self._target_rot = self._r0
-        if self.task == "Square":
-            self._handle_site = rs.sim.model.site_name2id("SquareNut_handle_site")
 
     # --- state ---------------------------------------------------------------------------------
     def _eef_pos(self) -> np.ndarray:
@@ -89,9 +86,6 @@ class RobomimicExpert(Expert):
         if (done and self._count >= min_steps) or self._count >= max_steps:
             self._phase, self._count = self._phase + 1, 0
 
-    def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
-        return getattr(self, f"_{self.task.lower()}")()
-
     def _pick(self, obj: np.ndarray, rot: np.ndarray, *, grasp_dz: float = 0.0):
         """Phases 0-2: above the object, down to it, close. Returns the action or ``None`` past them."""
         above = obj + np.array([0.0, 0.0, 0.10])
@@ -110,7 +104,12 @@ class RobomimicExpert(Expert):
             return a
         return None
 
-    def _lift(self):
+
+
+class LiftExpert(RobomimicExpert):
+    """Lift: grasp the cube (yaw modulo 90 degrees) and raise it 15 cm."""
+
+    def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
         rs = self._rs
         cube = np.array(rs.sim.data.body_xpos[rs.cube_body_id])
         a = self._pick(cube, self._grasp_rot(_yaw(self._body_rot(rs.cube_body_id)), math.pi / 2))
@@ -119,7 +118,12 @@ class RobomimicExpert(Expert):
         a, _, _ = self._action(cube + np.array([0.0, 0.0, 0.15]), self._target_rot, CLOSED)
         return a
 
-    def _movecan(self):
+
+
+class MoveCanExpert(RobomimicExpert):
+    """MoveCan: grasp the can from above, carry it over its bin, lower it in and let go."""
+
+    def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
         rs = self._rs
         can = np.array(rs.sim.data.body_xpos[rs.obj_body_id["Can"]])
         a = self._pick(can, self._r0)
@@ -156,7 +160,16 @@ class RobomimicExpert(Expert):
         y = y_lo + 0.04 if abs(y_lo - base[1]) < abs(y_hi - base[1]) else y_hi - 0.04
         return np.array([x, y, rs.bin2_pos[2]])
 
-    def _square(self):
+
+
+class SquareExpert(RobomimicExpert):
+    """Square: grasp the nut's handle, steer the nut itself over the peg, turn it to match, lower it."""
+
+    def reset(self, env) -> None:
+        super().reset(env)
+        self._handle_site = self._rs.sim.model.site_name2id("SquareNut_handle_site")
+
+    def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
         rs = self._rs
         nut_id = rs.obj_body_id["SquareNut"]
         nut = np.array(rs.sim.data.body_xpos[nut_id])

@@ -9,25 +9,18 @@ import numpy as np
 
 from h2r_envs.experts.base import Expert
 
-_POLICIES = {
-    "assembly-v3": "SawyerAssemblyV3Policy",
-    "button-press-topdown-v3": "SawyerButtonPressTopdownV3Policy",
-    "hammer-v3": "SawyerHammerV3Policy",
-}
-
-
 # MetaWorld's policies warn on every call that their gains saturate; the env clips, as intended.
 warnings.filterwarnings("ignore", message=r"Constant\(s\) may be too high", category=UserWarning)
 
 
 class MetaWorldExpert(Expert):
-    """Runs ``metaworld.policies.<Name>V3Policy`` on the env's privileged 39-D state."""
+    """Runs the task's ``metaworld.policies.Sawyer<Name>V3Policy`` on the env's privileged 39-D state."""
 
-    def __init__(self, metaworld_name: str):
+    def __init__(self, spec):
         import metaworld.policies as policies
 
-        self.metaworld_name = metaworld_name
-        self._policy = getattr(policies, _POLICIES[metaworld_name])()
+        super().__init__(spec)
+        self._policy = getattr(policies, spec.params.policy)()
 
     def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
         state = self.env.privileged_state().astype(np.float64)

@@ -100,18 +100,19 @@ def plan_push(agent: np.ndarray, block: np.ndarray, contact: np.ndarray, normal:
 
 
 class PushTExpert(Expert):
-    """See the module docstring. ``max_steps`` is the episode limit it plans within."""
+    """See the module docstring. It plans within the task's episode limit."""
 
     version = "1"
 
-    def __init__(self, max_steps: int = 300):
+    def __init__(self, spec):
+        super().__init__(spec)
         import warnings
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             from gym_pusht.envs.pusht import PushTEnv
 
-        self.max_steps = max_steps
+        self.max_steps = spec.max_episode_steps
         self._sim = PushTEnv(obs_type="state")
         self._sim.reset(seed=0)
         self._queue: list[np.ndarray] = []

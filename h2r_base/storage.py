@@ -1,4 +1,4 @@
-"""Where things live (``$H2R_HOME``) and atomic writes (temp file + rename)."""
+"""Where things live (``$H2R_HOME``), atomic writes (temp file + rename) and content hashes."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
-"""Importing demonstrations recorded elsewhere into the demo store.
+"""Importing robomimic HDF5 files into the demo store (format ``robomimic``).
 
-``import_robomimic`` reads robomimic's HDF5 layout::
+:func:`import_file` reads robomimic's HDF5 layout::
 
     data                     attrs: env_args (JSON), total
     data/demo_<i>            attrs: model_file (MJCF XML), num_samples
@@ -21,17 +21,16 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
-from tqdm.auto import tqdm
 
-from h2r_eval.data import STORE_VERSION, DemoSet, DemoStore, Episode
-from h2r_eval.storage import atomic_save_npz, atomic_write_json, file_sha256
-from h2r_envs.errors import ConfigError
-from h2r_envs.specs import get_spec
+from h2r_base.errors import ConfigError
+from h2r_base.progress import progress_bar
+from h2r_base.storage import file_sha256
+from h2r_envs.specs import all_specs, get_spec
+from h2r_eval.data import DemoSet, DemoStore, Episode
 
-IMPORT_FORMATS = ("robomimic",)
+FORMAT = "robomimic"
 
 
 @dataclass
@@ -52,9 +51,9 @@ def _demo_names(data) -> list[str]:
     return sorted(names, key=lambda k: int(k.split("_", 1)[1]) if k.split("_", 1)[1].isdigit() else k)
 
 
-def import_robomimic(path: str | Path, env_id: str, *, cameras: tuple[str, ...] | None = None,
-                     image_size: int | None = None, store: DemoStore | None = None,
-                     progress: bool = True) -> tuple[DemoSet, list[DemoReport]]:
+def import_file(path: str | Path, env_id: str, *, cameras: tuple[str, ...] | None = None,
+                image_size: int | None = None, store: DemoStore | None = None,
+                progress: bool = True) -> tuple[DemoSet, list[DemoReport]]:
     """Import a robomimic HDF5 file into the demo store for ``env_id``; see the module docstring.
 
     Raises:
@@ -64,11 +63,12 @@ def import_robomimic(path: str | Path, env_id: str, *, cameras: tuple[str, ...] 
     import gymnasium as gym
     import h5py
 
-    from h2r_envs.robomimic.env import check_env_args
+    from h2r_envs.robomimic.robosuite_setup import check_env_args
 
     spec = get_spec(env_id)
-    if spec.suite != "robomimic":
-        raise ConfigError(f"robomimic files import into the robomimic suite, not {env_id}")
+    if FORMAT not in spec.datasets:
+        importable = [s.env_id for s in all_specs() if FORMAT in s.datasets]
+        raise ConfigError(f"robomimic files import into {', '.join(importable)}, not {env_id}")
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"no such file: {path}")
@@ -88,31 +88,19 @@ def import_robomimic(path: str | Path, env_id: str, *, cameras: tuple[str, ...] 
         if not names:
             raise ConfigError(f"{path} holds no demo_* groups")
         sha = file_sha256(path)
-        meta: dict[str, Any] = {"store_version": STORE_VERSION, "env_id": env_id, "cameras": list(cameras),
-                                "image_size": image_size, "lighting": "default",
-                                "expert": f"robomimic-import/{sha[:16]}", "source": {"format": "robomimic",
-                                "sha256": sha, "env_version": env_args.get("env_version")}}
-        directory = store.directory(meta)
-        directory.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(directory / "meta.json", meta)
-        index: dict[str, dict[str, Any]] = {}
+        meta = store.meta(env_id, cameras, image_size, "default", f"robomimic-import/{sha[:16]}",
+                          source={"format": FORMAT, "sha256": sha, "env_version": env_args.get("env_version")})
+        demo_set = store.open(meta, list(range(len(names))))
         reports = []
         env = gym.make(env_id, cameras=cameras, image_size=image_size)
-        base = env.unwrapped
         try:
-            for seed, name in enumerate(tqdm(names, desc=f"import {path.name}", unit="demo", disable=not progress,
-                                             leave=False)):
-                demo = f["data"][name]
-                episode, report = _import_demo(base, demo, name, seed)
-                out = directory / f"episode_{seed:06d}.npz"
-                atomic_save_npz(out, episode.arrays())
-                index[str(seed)] = {"sha256": file_sha256(out), "length": len(episode), "success": episode.succeeded,
-                                    "source_demo": name, "max_drift": report.max_drift}
+            for seed, name in enumerate(progress_bar(names, desc=f"import {path.name}", unit="demo", enabled=progress)):
+                episode, report = _import_demo(env.unwrapped, f["data"][name], name, seed)
+                demo_set.write(seed, episode, source_demo=name, max_drift=report.max_drift)
                 reports.append(report)
         finally:
             env.close()
-        atomic_write_json(directory / "index.json", index)
-    return DemoSet(env_id, directory, meta, list(range(len(names))), index), reports
+    return demo_set, reports
 
 
 def _import_demo(base, demo, name: str, seed: int) -> tuple[Episode, DemoReport]:
@@ -143,7 +131,7 @@ def _import_demo(base, demo, name: str, seed: int) -> tuple[Episode, DemoReport]
             frames[c].append(img)
         agent_pos.append(base.agent_pos())
         priv.append(base.privileged_state())
-        info = base._sim_evaluate()
+        info = base.evaluate_state()
         names = names or tuple(info["subgoals"])
         subgoals.append([info["subgoals"][n] for n in names])
     # subgoals are stored "after each action": the state one step later (the last one repeats)
@@ -174,7 +162,7 @@ def write_robomimic(path: str | Path, env_id: str, episodes: list[dict[str, np.n
     """
     import h5py
 
-    from h2r_envs.robomimic.env import env_args
+    from h2r_envs.robomimic.robosuite_setup import env_args
 
     spec = get_spec(env_id)
     path = Path(path)

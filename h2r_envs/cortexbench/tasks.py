@@ -1,0 +1,53 @@
+"""CortexBench's MetaWorld task choice: Assembly, ButtonPress, Hammer (declarations only).
+
+Each task names its MetaWorld v3 env, the scripted MetaWorld policy its expert runs, and which
+MetaWorld ``info`` entries become the boolean subgoals of the rubric (entry, threshold).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from h2r_envs.specs import TaskSpec, register_task
+
+CAMERAS = ("corner", "corner2", "corner3", "corner4", "topview", "gripperPOV", "behindGripper")
+
+
+@dataclass(frozen=True)
+class MetaWorldTask:
+    """The MetaWorld side of one task."""
+
+    env_name: str
+    """MetaWorld v3 env name (``assembly-v3``)."""
+    policy: str
+    """Class in ``metaworld.policies`` that the expert runs."""
+    subgoals: tuple[tuple[str, str, float], ...]
+    """``(subgoal, MetaWorld info entry, threshold)``: the subgoal is true when the entry >= threshold."""
+
+
+def _declare(task: str, instruction: str, world: MetaWorldTask) -> TaskSpec:
+    return register_task(TaskSpec(
+        env_id=f"h2r/CortexBench-{task}-v0",
+        suite="cortexbench",
+        task=task,
+        entry_point="h2r_envs.cortexbench.env:CortexBenchEnv",
+        expert="h2r_envs.cortexbench.expert:MetaWorldExpert",
+        simulator=f"MetaWorld `{world.env_name}`",
+        cameras=CAMERAS,
+        default_cameras=("corner2",),
+        max_episode_steps=500,
+        instruction=instruction,
+        subgoals=tuple(name for name, _, _ in world.subgoals),
+        assets=("metaworld:assets",),
+        tags=("sim", "metaworld", "benchmarking"),
+        params=world,
+    ))
+
+
+ASSEMBLY = _declare("Assembly", "put the ring onto the peg", MetaWorldTask(
+    "assembly-v3", "SawyerAssemblyV3Policy", (("reached", "near_object", 0.99), ("grasped", "grasp_success", 0.5))))
+BUTTON_PRESS = _declare("ButtonPress", "press the button down from the top", MetaWorldTask(
+    "button-press-topdown-v3", "SawyerButtonPressTopdownV3Policy",
+    (("reached", "near_object", 0.5), ("gripper_closed", "grasp_success", 0.5))))
+HAMMER = _declare("Hammer", "hammer the nail into the wall", MetaWorldTask(
+    "hammer-v3", "SawyerHammerV3Policy", (("reached", "near_object", 0.99), ("grasped", "grasp_success", 0.5))))

@@ -1,0 +1,192 @@
+"""``h2r-eval``: the command line of the harness.
+
+    h2r-eval --encoder E[,E2,...] --suite S --policy P [--tasks T ...] [--seeds 0,1,2] [--preset quick]
+             [--mode frozen|finetune] [--inputs pooled|tokens] [--temporal-ensemble C]
+             [--option KEY=VALUE ...] [--save-policies DIR]
+    h2r-eval demos record --suite S [--tasks T ...] [--n N] [--preset P]
+    h2r-eval demos export --suite S --tasks T [--n N] --to DIR
+    h2r-eval demos import FORMAT FILE --env ID [--cameras C] [--image-size 84]
+    h2r-eval report
+    h2r-eval envs [--suite S] [--tag T] [--episodes 20]
+    h2r-eval encoders
+    h2r-eval policies
+    h2r-eval pretrain [--method mae|r3m] [--preset P] [--data DIR] ...
+
+Bad input (an unknown name, a bad value) prints one line naming the valid choices and exits 2.
+This package is the top of the stack: nothing else in the project imports it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+
+def _cap_threads() -> int:
+    n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ.setdefault(var, str(n))
+    return n
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2, no usage dump)."""
+
+    def error(self, message: str):
+        self.exit(2, f"h2r-eval: error: {message} (see h2r-eval --help)\n")
+
+
+def _csv_list(text: str) -> list[str]:
+    return [t for t in text.split(",") if t]
+
+
+def _seeds(text: str) -> list[int]:
+    try:
+        return [int(t) for t in _csv_list(text)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"seeds must be comma-separated integers, got '{text}'") from None
+
+
+def _positive(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = -1
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got '{text}'")
+    return v
+
+
+def _option(text: str) -> tuple[str, object]:
+    """``KEY=VALUE``; the value is read as JSON when it parses (numbers, true/false, null, lists)."""
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"options are KEY=VALUE, got '{text}'")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value
+
+
+def _add_common(p: argparse.ArgumentParser, *, suite_required: bool) -> None:
+    p.add_argument("--suite", required=suite_required, help="suite name, e.g. cortexbench (see h2r-eval envs)")
+    p.add_argument("--tasks", nargs="+", help="task names (Assembly) or ids; default: the whole suite")
+    p.add_argument("--preset", default="quick", help="paper | quick | smoke (default: quick)")
+    p.add_argument("--cameras", type=_csv_list, help="comma-separated cameras (default: each task's own)")
+    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
+
+
+def _add_run(sub) -> None:
+    run = sub.add_parser("run", help="demos -> features -> policy -> evaluation -> results (the default)")
+    run.add_argument("--encoder", required=True, type=_csv_list, help="encoder name(s), comma-separated")
+    run.add_argument("--policy", default="bc", help="policy name (default: bc; see h2r-eval policies)")
+    run.add_argument("--seeds", type=_seeds, help="training seeds, e.g. 0,1,2 (default: the preset's)")
+    run.add_argument("--checkpoint", help="weights file for the encoder")
+    run.add_argument("--lighting", default="default", help="evaluation lighting: default | disturbed | randomized")
+    run.add_argument("--no-end-on-success", action="store_true", help="run episodes to the step limit")
+    run.add_argument("--results", type=Path, default=Path("results"), help="results directory (default: results)")
+    run.add_argument("--mode", help="policy option 'mode': frozen (cached encoder outputs) | finetune (dp, act)")
+    run.add_argument("--inputs", help="policy option 'inputs': pooled | tokens (act: spatial tokens)")
+    run.add_argument("--temporal-ensemble", type=float, metavar="COEFF",
+                     help="policy option 'temporal_ensemble' (act; ACT used 0.01); default: whole chunks")
+    run.add_argument("--option", type=_option, action="append", default=[], metavar="KEY=VALUE",
+                     help="any policy setting by name, e.g. --option epochs=50 (see h2r-eval policies)")
+    run.add_argument("--save-policies", type=Path, metavar="DIR",
+                     help="save each trained policy under DIR/<run id>/<task>-seed<k> (weights + h2r_policy.json)")
+    _add_common(run, suite_required=True)
+
+
+def _add_demos(sub) -> None:
+    demos = sub.add_parser("demos", help="the demo store")
+    dsub = demos.add_subparsers(dest="demos_command", required=True, parser_class=_Parser)
+    rec = dsub.add_parser("record", help="record expert demos into the demo store")
+    rec.add_argument("--n", type=_positive, help="demos per task (default: the preset's)")
+    _add_common(rec, suite_required=True)
+    exp = dsub.add_parser("export", help="export recorded demos to a LeRobotDataset")
+    exp.add_argument("--n", type=_positive, help="demos per task (default: the preset's)")
+    exp.add_argument("--to", type=Path, required=True, help="target directory (one subfolder per task)")
+    _add_common(exp, suite_required=True)
+    imp = dsub.add_parser("import", help="import demos recorded elsewhere (robomimic HDF5) into the demo store")
+    imp.add_argument("format", help="file format, e.g. robomimic")
+    imp.add_argument("path", type=Path, help="the file to import")
+    imp.add_argument("--env", required=True, help="target env id, e.g. h2r/Robomimic-Lift-v0")
+    imp.add_argument("--cameras", type=_csv_list, help="cameras to re-render (default: the task's)")
+    imp.add_argument("--image-size", type=_positive, default=84, help="re-rendered frame side (default 84)")
+    imp.add_argument("--no-progress", action="store_true")
+
+
+def _add_pretrain(sub) -> None:
+    pre = sub.add_parser("pretrain", help="MAE / R3M pre-training (or build the default sim-mae-tiny)")
+    pre.add_argument("--method", default="mae", help="mae | r3m (default: mae)")
+    pre.add_argument("--preset", default="smoke", help="paper | smoke | sim-mae-tiny (default: smoke)")
+    pre.add_argument("--data", help="frame folders / video files folder, or an h2r demo store")
+    pre.add_argument("--labels", help="labels file: SSv2's label JSON or {video_id: text}")
+    pre.add_argument("--arch", dest="architecture", help="encoder architecture, e.g. timm:vit_base_patch16_224")
+    pre.add_argument("--out", help="output folder (default: $H2R_HOME/pretrain/<method>-<preset>)")
+    pre.add_argument("--steps", type=_positive, help="optimiser steps (overrides the preset)")
+    pre.add_argument("--batch-size", type=_positive, help="batch size (overrides the preset)")
+    pre.add_argument("--lr", type=float, help="peak learning rate (overrides the preset)")
+    pre.add_argument("--image-size", type=_positive, help="training frame size (overrides the preset)")
+    pre.add_argument("--text-encoder", help="R3M: local Hugging Face model folder (default: hashed bag of words)")
+    pre.add_argument("--no-progress", action="store_true")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="h2r-eval", description="Score frozen visual encoders on the H2R paper's protocol.")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+    _add_run(sub)
+    _add_demos(sub)
+    rep = sub.add_parser("report", help="write results/LEADERBOARD.md from results/runs/*.json")
+    rep.add_argument("--results", type=Path, default=Path("results"))
+    envs = sub.add_parser("envs", help="list env ids, cameras and measured expert success")
+    envs.add_argument("--suite", help="only this suite")
+    envs.add_argument("--tag", help="only tasks with this tag (e.g. metaworld, robosuite)")
+    envs.add_argument("--episodes", type=_positive, default=20, help="expert episodes per task (default 20)")
+    envs.add_argument("--no-progress", action="store_true")
+    sub.add_parser("encoders", help="list registered encoders and whether their weights are present")
+    sub.add_parser("policies", help="list registered policies and their settings (defaults)")
+    _add_pretrain(sub)
+    parser.set_defaults(command_names=tuple(sub.choices))
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    if argv and argv[0] not in parser.get_default("command_names") and argv[0] not in ("-h", "--help"):
+        argv = ["run", *argv]
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    threads = _cap_threads()
+    from h2r_base.errors import H2RError
+
+    t0 = time.perf_counter()
+    try:
+        import torch
+
+        from h2r_eval.cli import commands
+
+        torch.set_num_threads(threads)
+        rc = commands.COMMANDS[args.command](args)
+    except H2RError as err:
+        print(f"h2r-eval: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("h2r-eval: interrupted; rerun the same command to resume", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # output piped into `head` and the like
+        sys.stderr.close()
+        return 0
+    if args.command in ("run", "demos", "pretrain"):
+        print(f"[h2r-eval] wall time {time.perf_counter() - t0:.1f} s")
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,173 @@
+"""The commands behind ``h2r-eval``'s subcommands: parsed arguments in, printed results and an exit code out."""
+
+from __future__ import annotations
+
+from h2r_base.errors import ConfigError
+
+
+def _split_tasks(values: list[str] | None) -> list[str] | None:
+    if not values:
+        return None
+    return [t for v in values for t in v.split(",") if t]
+
+
+def policy_options(args) -> dict:
+    """``--option`` pairs plus the named policy flags that were given."""
+    options = dict(args.option)
+    named = {"mode": args.mode, "inputs": args.inputs, "temporal_ensemble": args.temporal_ensemble}
+    options.update({k: v for k, v in named.items() if v is not None})
+    return options
+
+
+def cmd_run(args) -> int:
+    from h2r_eval.pipeline import RunRequest, run
+    from h2r_eval.presets import get_preset
+    from h2r_eval.report import markdown_table, write_leaderboard
+
+    preset = get_preset(args.preset)
+    requests = [
+        RunRequest(encoder=e, suite=args.suite, policy=args.policy, preset=preset, tasks=_split_tasks(args.tasks),
+                   train_seeds=tuple(args.seeds) if args.seeds else None,
+                   cameras=tuple(args.cameras) if args.cameras else None, lighting=args.lighting,
+                   end_on_success=not args.no_end_on_success, checkpoint=args.checkpoint,
+                   policy_options=policy_options(args), save_policies=args.save_policies, results_dir=args.results,
+                   progress=not args.no_progress)
+        for e in args.encoder
+    ]
+    for r in requests:  # every name is checked before any work starts
+        r.validate()
+    records = []
+    for r in requests:
+        print(f"[h2r-eval] {r.encoder} on {r.suite} with {r.policy}, preset {preset.name}", flush=True)
+        rec = run(r)
+        c = rec.data["counters"]
+        wall = rec.data["timings"].get("total_s", 0.0)
+        print(f"[h2r-eval] wrote {rec.path} (expert_steps={c['expert_steps']}, frames_encoded={c['frames_encoded']}, "
+              f"wall time {wall:.1f} s)")
+        records.append(rec.data)
+    print()
+    print(markdown_table(records))
+    print(f"\n[h2r-eval] leaderboard: {write_leaderboard(args.results)}")
+    return 0
+
+
+def cmd_import(args) -> int:
+    from h2r_eval.importers import importer
+
+    demo_set, reports = importer(args.format).import_file(
+        args.path, args.env, cameras=tuple(args.cameras) if args.cameras else None, image_size=args.image_size,
+        progress=not args.no_progress)
+    print(f"{'demo':12s} {'steps':>6s} {'success':>8s} {'max drift':>10s} {'final drift':>12s}")
+    for r in reports:
+        print(f"{r.name:12s} {r.length:6d} {str(r.success):>8s} {r.max_drift:10.2e} {r.final_drift:12.2e}")
+    print(f"imported {len(reports)} demos into {demo_set.directory}")
+    print("drift: largest |qpos, qvel| difference between replaying the actions from the first recorded state "
+          "and the recorded states")
+    return 0
+
+
+def cmd_demos(args) -> int:
+    if args.demos_command == "import":
+        return cmd_import(args)
+    from h2r_envs.specs import suite_specs
+    from h2r_eval.data import DemoStore
+    from h2r_eval.presets import get_preset
+
+    preset = get_preset(args.preset)
+    specs = suite_specs(args.suite, _split_tasks(args.tasks))
+    if args.demos_command == "export":
+        for spec in specs:
+            if (args.to / spec.task).exists():
+                raise ConfigError(f"export target {args.to / spec.task} already exists; choose a new --to")
+    store = DemoStore()
+    for spec in specs:
+        task_preset = preset.for_task(spec)
+        cams = tuple(args.cameras) if args.cameras else spec.default_cameras
+        demo_set, steps = store.record(spec.env_id, list(range(args.n or task_preset.n_demos)), cameras=cams,
+                                       image_size=task_preset.image_size, progress=not args.no_progress)
+        ok = len(demo_set.successful_seeds())
+        print(f"{spec.env_id}: {len(demo_set.seeds)} demos ({ok} successful), {steps} new expert steps, {demo_set.directory}")
+        if args.demos_command == "export":
+            from h2r_eval.export import export_lerobot
+
+            target = args.to / spec.task
+            ds = export_lerobot(demo_set, target, progress=not args.no_progress)
+            print(f"  exported {ds.num_episodes} episodes, {ds.num_frames} frames to {target}")
+    return 0
+
+
+def cmd_envs(args) -> int:
+    from h2r_envs.core import check_choice
+    from h2r_envs.specs import all_specs, suite_specs, tags
+    from h2r_eval.expert_stats import measure_expert
+
+    specs = suite_specs(args.suite) if args.suite else all_specs()
+    if args.tag:
+        check_choice("tag", args.tag, tags())
+        specs = [s for s in specs if args.tag in s.tags]
+    print(f"{'id':34s} {'cameras (default first)':44s} expert success (seeds 0..{args.episodes - 1})")
+    for spec in specs:
+        stats = measure_expert(spec.env_id, args.episodes, progress=not args.no_progress)
+        cams = list(spec.default_cameras) + [c for c in spec.cameras if c not in spec.default_cameras]
+        print(f"{spec.env_id:34s} {','.join(cams):44s} {stats['successes']}/{stats['episodes']} "
+              f"({100 * stats['rate']:.0f}%), mean length {stats['mean_length']:.0f}, {stats['ms_per_step']:.2f} ms/step, "
+              f"{stats['s_per_episode']:.2f} s/episode",
+              flush=True)
+    return 0
+
+
+def cmd_pretrain(args) -> int:
+    from h2r_eval.pretraining import SIM_MAE_TINY_MAX_RATIO, pretrain
+
+    report = pretrain(args.method, args.preset, data=args.data, labels=args.labels, out_dir=args.out,
+                      text_encoder=args.text_encoder, progress=not args.no_progress, architecture=args.architecture,
+                      steps=args.steps, batch_size=args.batch_size, lr=args.lr, image_size=args.image_size)
+    if report.get("cached"):
+        print(f"[h2r-eval] sim-mae-tiny already built: {report['weights']}")
+    else:
+        print(f"[h2r-eval] {report.get('steps')} steps, loss {report.get('loss_first'):.4f} -> "
+              f"{report.get('loss_last_mean'):.4f}; weights {report['weights']}")
+    if report.get("heldout_loss_init") is not None:
+        ratio = report["heldout_loss_final"] / report["heldout_loss_init"]
+        verdict = "PASS" if ratio < SIM_MAE_TINY_MAX_RATIO else "FAIL"
+        print(f"[h2r-eval] held-out reconstruction loss {report['heldout_loss_final']:.4f} vs "
+              f"{report['heldout_loss_init']:.4f} at random init: ratio {ratio:.3f} "
+              f"(target < {SIM_MAE_TINY_MAX_RATIO}): {verdict}")
+    if "card" in report:
+        print(f"[h2r-eval] card {report['card']}")
+    return 0
+
+
+def cmd_encoders(args) -> int:
+    import encoders
+
+    print(f"{'name':18s} {'architecture':27s} {'weights':11s} where / source")
+    for e in encoders.available():
+        state = "unsupported" if e.status != "ok" else "present" if e.weights_available else "missing"
+        where = e.weights_path or e.source
+        print(f"{e.name:18s} {e.architecture:27s} {state:11s} {where}")
+        if e.weights_path and not e.weights_available and e.status == "ok":
+            print(f"{'':58s} source: {e.source}")
+    return 0
+
+
+def cmd_policies(args) -> int:
+    from h2r_eval.policies import get_policy, policy_names
+
+    for name in policy_names():
+        spec = get_policy(name)
+        print(f"{name}: {spec.summary}")
+        defaults = spec.config().as_dict()
+        print("    " + ", ".join(f"{k}={v!r}" for k, v in defaults.items()))
+    return 0
+
+
+def cmd_report(args) -> int:
+    from h2r_eval.report import write_leaderboard
+
+    print(f"wrote {write_leaderboard(args.results)}")
+    return 0
+
+
+COMMANDS = {"run": cmd_run, "demos": cmd_demos, "report": cmd_report, "envs": cmd_envs, "encoders": cmd_encoders,
+            "policies": cmd_policies, "pretrain": cmd_pretrain}

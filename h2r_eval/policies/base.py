@@ -1,0 +1,175 @@
+"""The policy seam: what a policy is to the harness, and the card saved beside every trained one.
+
+A policy is one :class:`PolicySpec` registration: a name, a typed config dataclass holding its
+defaults once (:class:`PolicyConfig`), a ``train`` function that returns an :class:`Actor`, and a
+``load`` function that reads a saved actor back. The pipeline and the evaluation runner talk to
+these objects only; they never branch on a policy's name.
+
+The inputs an actor reads are one of :data:`INPUT_KINDS`, named by its config's ``reads``:
+
+* ``features`` -- pooled encoder outputs, cameras concatenated: float32 ``(B, C*D)``;
+* ``tokens`` -- spatial tokens per camera: ``{camera: float32 (B, N, D)}``;
+* ``pixels`` -- frames per camera: ``{camera: uint8 (B, S, S, 3)}`` (the encoder trains inside).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from h2r_base.errors import ConfigError
+from h2r_base.storage import atomic_write_json
+
+INPUT_KINDS = ("features", "tokens", "pixels")
+CARD_FILE = "h2r_policy.json"
+CARD_FORMAT = 2
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """Base of every policy's settings: a frozen dataclass, a docstring under each field.
+
+    Subclasses add their fields with defaults; presets and the command line override them by name
+    (:meth:`with_options`). Every field is recorded in the result file and the saved card.
+    """
+
+    @property
+    def reads(self) -> str:
+        """What the actor reads: one of :data:`INPUT_KINDS`."""
+        return "features"
+
+    def validate(self) -> PolicyConfig:
+        """Raise :class:`ConfigError` on a setting that cannot be used; returns ``self``."""
+        return self
+
+    @classmethod
+    def option_names(cls) -> list[str]:
+        return [f.name for f in dataclasses.fields(cls)]
+
+    def with_options(self, options: Mapping[str, Any], *, policy: str, strict: bool = True) -> PolicyConfig:
+        """A copy with ``options`` applied by field name.
+
+        Args:
+            options: ``{field: value}``; lists become tuples.
+            policy: The policy's name, for the error message.
+            strict: Unknown names are an error; with ``False`` they are skipped (presets' ``*`` entries
+                apply to whichever policies have the field).
+        """
+        known = set(self.option_names())
+        unknown = sorted(set(options) - known)
+        if unknown and strict:
+            raise ConfigError(f"policy '{policy}' has no option {', '.join(map(repr, unknown))} "
+                              f"(its options: {', '.join(self.option_names())})")
+        values = {k: tuple(v) if isinstance(v, list) else v for k, v in options.items() if k in known}
+        return dataclasses.replace(self, **values)
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+class Actor(ABC):
+    """A trained policy stepping a lockstep batch of ``n`` envs.
+
+    Attributes:
+        reads: One of :data:`INPUT_KINDS`: what :meth:`act` receives as ``obs``.
+        losses: Mean training loss of every epoch (empty for a loaded actor).
+    """
+
+    reads: str = "features"
+    losses: list[float]
+
+    @abstractmethod
+    def reset(self, n: int) -> None:
+        """Start ``n`` new episodes (slots ``0 .. n-1``)."""
+
+    @abstractmethod
+    def act(self, slots: Sequence[int], obs: Any, agent_pos: np.ndarray) -> np.ndarray:
+        """Actions ``(len(slots), A)`` for the envs ``slots``.
+
+        Args:
+            slots: The envs still running, in order.
+            obs: This step's inputs for those envs (see :data:`INPUT_KINDS`), or ``None`` on a step
+                for which :meth:`needs_observation` returned false.
+            agent_pos: Proprioception ``(len(slots), n)``.
+        """
+
+    def needs_observation(self) -> bool:
+        """Whether the coming step's observation is read (the runner renders and encodes only then)."""
+        return True
+
+    @abstractmethod
+    def save(self, path: str | Path) -> Path:
+        """Write the actor to the folder ``path`` (its weights and a :data:`CARD_FILE`)."""
+
+
+@dataclass(frozen=True)
+class TrainContext:
+    """What a policy's ``train`` may use beside the episodes."""
+
+    encoder: Any = None
+    """The encoder that produced the inputs (fine-tuning trains a copy of its network)."""
+    cameras: tuple[str, ...] = ()
+    """The cameras of the inputs, in order."""
+    progress: bool = True
+    """Show a progress bar."""
+    desc: str = "train"
+    """The progress bar's label."""
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """One registered policy.
+
+    Attributes:
+        name: The command-line name (``bc``).
+        config: Its config dataclass; ``config()`` gives the defaults.
+        train: ``train(episodes, config, seed, context) -> Actor``. Each episode is a dict with
+            ``agent_pos`` ``(T, n)``, ``actions`` ``(T, A)`` and the inputs ``config.reads`` names
+            (``features`` ``(T, C*D)``, ``tokens`` ``{camera: (T, N, D)}`` or ``pixels``
+            ``{camera: uint8 (T, S, S, 3)}``).
+        load: ``load(path, card, encoder) -> Actor`` for a folder :meth:`Actor.save` wrote.
+        summary: One line for listings.
+    """
+
+    name: str
+    config: type[PolicyConfig]
+    train: Callable[[list[dict], PolicyConfig, int, TrainContext], Actor]
+    load: Callable[[Path, dict, Any], Actor]
+    summary: str = ""
+
+    def make_config(self, *layers: tuple[Mapping[str, Any], bool]) -> PolicyConfig:
+        """The defaults with each ``(options, strict)`` layer applied in order, validated."""
+        config = self.config()
+        for options, strict in layers:
+            config = config.with_options(options, policy=self.name, strict=strict)
+        return config.validate()
+
+
+def write_card(path: Path, policy: str, config: PolicyConfig, **extra: Any) -> Path:
+    """Write ``path/h2r_policy.json``: the policy's name, its config, and ``extra`` (JSON-able)."""
+    atomic_write_json(Path(path) / CARD_FILE, {"format": CARD_FORMAT, "policy": policy, "config": config.as_dict(),
+                                                **extra})
+    return Path(path)
+
+
+def read_card(path: str | Path) -> dict[str, Any]:
+    """The card of a saved policy folder.
+
+    Raises:
+        ConfigError: no card, or a card format this version cannot read.
+    """
+    card_path = Path(path) / CARD_FILE
+    if not card_path.is_file():
+        raise ConfigError(f"{path} holds no saved h2r policy ({CARD_FILE} missing)")
+    card = json.loads(card_path.read_text())
+    if card.get("format") != CARD_FORMAT:
+        raise ConfigError(f"{card_path}: unsupported policy card format {card.get('format')!r} "
+                          f"(this version reads format {CARD_FORMAT}; retrain the policy)")
+    return card

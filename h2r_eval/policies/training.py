@@ -1,0 +1,59 @@
+"""What every policy's training shares: the epoch loop and per-dimension standardisation."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from h2r_base.progress import progress_bar
+
+
+def run_epochs(n_samples: int, step: Callable[[torch.Tensor], float], *, epochs: int, batch_size: int,
+               generator: torch.Generator, progress: bool = True, desc: str = "train",
+               min_batch: int = 1) -> list[float]:
+    """Shuffle ``n_samples`` with ``generator`` every epoch and call ``step(indices)`` per batch.
+
+    Args:
+        step: Runs one optimiser step on the samples ``indices`` and returns its loss.
+        min_batch: Smaller trailing batches are skipped (BatchNorm needs two samples).
+
+    Returns:
+        The mean loss of every epoch.
+    """
+    losses = []
+    bar = progress_bar(range(epochs), desc=desc, unit="epoch", enabled=progress)
+    for _ in bar:
+        order = torch.randperm(n_samples, generator=generator)
+        total, steps = 0.0, 0
+        for i in range(0, n_samples, batch_size):
+            idx = order[i : i + batch_size]
+            if len(idx) < min_batch:
+                continue
+            total += step(idx)
+            steps += 1
+        losses.append(total / max(steps, 1))
+        bar.set_postfix(loss=f"{losses[-1]:.4f}")
+    return losses
+
+
+class Standardiser:
+    """Per-dimension mean / std of the demo inputs (the last axis)."""
+
+    def __init__(self, x: np.ndarray | None = None, *, mean=None, std=None):
+        if x is not None:
+            flat = x.reshape(-1, x.shape[-1])
+            mean, std = flat.mean(0), flat.std(0) + 1e-6
+        self.mean = np.asarray(mean, np.float32)
+        self.std = np.asarray(std, np.float32)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return ((x - self.mean) / self.std).astype(np.float32)
+
+    def as_dict(self) -> dict:
+        return {"mean": self.mean.tolist(), "std": self.std.tolist()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Standardiser:
+        return cls(mean=d["mean"], std=d["std"])

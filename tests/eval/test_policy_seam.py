@@ -1,0 +1,132 @@
+"""The policy seam: every registered policy trains, saves and reloads to identical actions; a toy policy
+registered from a module of its own trains and evaluates through the harness with no other edit."""
+
+from __future__ import annotations
+
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+import torch
+
+from h2r_base.errors import ConfigError, UnknownNameError
+from h2r_eval.pipeline import RunRequest, run
+from h2r_eval.policies import get_policy, load_actor, policy_names, unregister_policy
+from h2r_eval.policies.base import CARD_FILE, TrainContext
+from h2r_eval.presets import PRESETS
+
+#: A policy in one temporary module: least squares from features + proprioception to actions.
+TOY_POLICY = '''
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from h2r_eval.policies import register_policy
+from h2r_eval.policies.base import Actor, PolicyConfig, PolicySpec, write_card
+
+
+@dataclass(frozen=True)
+class RidgeConfig(PolicyConfig):
+    ridge: float = 1e-3
+    """L2 penalty."""
+
+
+class RidgeActor(Actor):
+    def __init__(self, weights, config, losses=()):
+        self.weights, self.config, self.losses = weights, config, list(losses)
+
+    def reset(self, n):
+        pass
+
+    def act(self, slots, obs, agent_pos):
+        x = np.concatenate([obs, agent_pos, np.ones((len(slots), 1))], axis=1)
+        return np.tanh(x @ self.weights).astype(np.float32)
+
+    def save(self, path):
+        path = Path(path)
+        path.mkdir(parents=True, exist_ok=True)
+        np.save(path / "weights.npy", self.weights)
+        return write_card(path, "ridge", self.config)
+
+
+def train(episodes, config, seed, context):
+    x = np.concatenate([np.concatenate([e["features"], e["agent_pos"], np.ones((len(e["actions"]), 1))], axis=1)
+                        for e in episodes])
+    y = np.arctanh(np.clip(np.concatenate([e["actions"] for e in episodes]), -0.99, 0.99))
+    w = np.linalg.solve(x.T @ x + config.ridge * np.eye(x.shape[1]), x.T @ y)
+    return RidgeActor(w, config, losses=[float(np.mean((x @ w - y) ** 2))])
+
+
+def load(path, card, encoder=None):
+    return RidgeActor(np.load(Path(path) / "weights.npy"), SPEC.make_config((card["config"], True)))
+
+
+SPEC = register_policy(PolicySpec("ridge", RidgeConfig, train, load, summary="least squares (a test policy)"))
+'''
+
+
+def _episodes(rng, n=3, t=24, d=6, a=2):
+    return [{"features": rng.normal(size=(t, d)).astype(np.float32), "agent_pos": rng.normal(size=(t, 2)).astype(np.float32),
+             "actions": np.tanh(rng.normal(size=(t, a))).astype(np.float32)} for _ in range(n)]
+
+
+def _rollout(actor, steps, n=2, seed=123):
+    rng = np.random.default_rng(0)
+    torch.manual_seed(seed)
+    actor.reset(n)
+    return np.stack([actor.act(list(range(n)), rng.normal(size=(n, 6)).astype(np.float32),
+                               rng.normal(size=(n, 2)).astype(np.float32)) for _ in range(steps)])
+
+
+@pytest.mark.parametrize("name", policy_names())
+def test_every_policy_trains_saves_and_reloads_to_identical_actions(name, tmp_path):
+    spec = get_policy(name)
+    config = spec.make_config(*PRESETS["smoke"].policy_layers(name))
+    if config.reads != "features":
+        pytest.skip(f"{name}'s defaults read {config.reads}")
+    actor = spec.train(_episodes(np.random.default_rng(1)), config, 0, TrainContext(progress=False))
+    assert actor.losses and all(np.isfinite(actor.losses))
+    path = actor.save(tmp_path / name)
+    assert (path / CARD_FILE).is_file()
+    reloaded = load_actor(path)
+    assert reloaded.reads == actor.reads == "features"
+    a, b = _rollout(actor, 10), _rollout(reloaded, 10)
+    assert a.shape == (10, 2, 2) and np.isfinite(a).all()
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, _rollout(spec.train(_episodes(np.random.default_rng(2)), config, 0,
+                                                     TrainContext(progress=False)), 10)), "other demos, other policy"
+
+
+@pytest.mark.parametrize("name", policy_names())
+def test_every_policy_rejects_an_unknown_option(name):
+    with pytest.raises(ConfigError, match=f"policy '{name}' has no option 'colour'"):
+        get_policy(name).make_config(({"colour": "red"}, True))
+
+
+def test_unknown_policy_names_the_closest():
+    with pytest.raises(UnknownNameError, match="did you mean 'act'"):
+        get_policy("actt")
+
+
+@pytest.fixture
+def toy_policy(tmp_path, monkeypatch):
+    (tmp_path / "toy_policy.py").write_text(textwrap.dedent(TOY_POLICY))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import toy_policy  # noqa: F401  (registers "ridge")
+
+    yield "ridge"
+    unregister_policy("ridge")
+    sys.modules.pop("toy_policy", None)
+
+
+def test_a_toy_policy_trains_and_evaluates_through_the_harness(toy_policy, tmp_path):
+    request = RunRequest(encoder="oracle-state", suite="cortexbench", policy=toy_policy, preset=PRESETS["smoke"],
+                         tasks=["ButtonPress"], results_dir=tmp_path, save_policies=tmp_path / "saved",
+                         policy_options={"ridge": 0.01}, progress=False)
+    record = run(request)
+    cell = record.data["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]
+    assert [e["seed"] for e in cell["episodes"]] == [100000, 100001] and cell["final_train_loss"] >= 0
+    assert record.data["config"]["policy_settings"]["h2r/CortexBench-ButtonPress-v0"] == {"ridge": 0.01}
+    assert load_actor(tmp_path / "saved" / record.id / "ButtonPress-seed0").config.ridge == 0.01
