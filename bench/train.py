@@ -66,8 +66,9 @@ def main() -> None:
     import encoders
     from h2r_eval.data import DemoStore
     from h2r_eval.features import FeatureCache
-    from h2r_eval.policies.chunked import TrainingFrames, demo_norms, input_features, instantiate, lerobot_config
+    from h2r_eval.policies.chunked import input_features, instantiate, lerobot_config
     from h2r_eval.policies.dp import DPConfig
+    from h2r_eval.policies.sample_windows import TrainingFrames, demo_norms
 
     env_id, cam, size = "h2r/PushT-PushT-v0", "top", 96
     with tempfile.TemporaryDirectory() as tmp:

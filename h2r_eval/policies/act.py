@@ -16,7 +16,7 @@ from torch import nn
 from h2r_base.errors import ConfigError
 from h2r_eval.policies import register_policy
 from h2r_eval.policies.chunked import ChunkedConfig, chunked_policy
-from h2r_eval.policies.lerobot_modules import EncoderBackbone
+from h2r_eval.policies.lerobot_modules import EncoderBackbone, TokenGrid
 
 
 @dataclass(frozen=True)
@@ -64,6 +64,11 @@ class ACTConfig(ChunkedConfig):
     def install_encoder(self, policy, conf, encoder) -> None:
         policy.model.backbone = EncoderBackbone(encoder, "grid")
         policy.model.encoder_img_feat_input_proj = nn.Conv2d(encoder.dim, conf.dim_model, kernel_size=1)
+
+    def install_token_grid(self, policy, conf, width: int) -> None:
+        # ACT's ResNet becomes the identity; its 1x1 projection takes the tokens' width
+        policy.model.backbone = TokenGrid()
+        policy.model.encoder_img_feat_input_proj = nn.Conv2d(width, conf.dim_model, kernel_size=1)
 
     def needs_observation(self, policy) -> bool:
         if self.temporal_ensemble is not None:

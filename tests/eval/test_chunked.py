@@ -13,8 +13,8 @@ from h2r_eval.pipeline import RunRequest, run
 from h2r_eval.policies import get_policy, load_actor
 from h2r_eval.policies.act import ACTConfig
 from h2r_eval.policies.base import TrainContext
-from h2r_eval.policies.chunked import TrainingFrames
 from h2r_eval.policies.dp import DPConfig
+from h2r_eval.policies.sample_windows import TrainingFrames
 from h2r_eval.policies.training import Standardiser
 from h2r_eval.presets import PRESETS
 
