@@ -19,7 +19,9 @@ from typing import Any
 from h2r_base.errors import ConfigError
 from h2r_base.storage import atomic_write_json, config_hash
 
-SCHEMA_VERSION = 1
+#: 2: per-task ``cameras``, ``preset_settings``, ``policy_settings``, ``eval_seeds`` and ``demo_seeds``
+#: in the configuration, per-task asset hashes in the fingerprints.
+SCHEMA_VERSION = 2
 RESULTS_DIR = Path("results")
 #: Recorded in every result file, beside the packages that hold the run's task assets.
 TRACKED_PACKAGES = ("h2r", "torch", "numpy", "gymnasium", "mujoco", "timm", "lerobot", "stable-baselines3")

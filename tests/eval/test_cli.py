@@ -50,7 +50,8 @@ def test_smoke_run_end_to_end_and_cached_rerun(tmp_path, capsys):
     runs = sorted((results / "runs").glob("*.json"))
     assert len(runs) == 2
     data = next(json.loads(p.read_text()) for p in runs if p.name.startswith("random-vit-tiny"))
-    assert data["schema_version"] == 1 and data["complete"]
+    assert data["schema_version"] == 2 and data["complete"]
+    assert data["config"]["eval_seeds"]["h2r/CortexBench-ButtonPress-v0"] == [100000, 100001]
     cell = data["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]
     assert [e["seed"] for e in cell["episodes"]] == [100000, 100001]
     assert all({"seed", "success", "length", "physics_error", "subgoals"} <= set(e) for e in cell["episodes"])
