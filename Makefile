@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.h2r-installed
 UV     := $(BIN)/uv
 export MUJOCO_GL ?= egl
 
-.PHONY: setup demo test test-all bench lock clean
+.PHONY: setup browser demo test test-all bench lock clean
 
 $(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
@@ -17,6 +17,17 @@ $(STAMP): pyproject.toml requirements.lock
 
 setup: $(STAMP)
 
+# Headless Chromium and its driver for the HTML leaderboard's browser test (Debian's packages).
+browser:
+	@if ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1; then \
+		if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+			echo "installing chromium and chromium-driver (apt-get)"; \
+			DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null 2>&1 \
+			|| { apt-get update -qq >/dev/null 2>&1 && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null 2>&1; } \
+			|| echo "could not install chromium; the browser test will say so"; \
+		else echo "chromium not found and apt-get unavailable: the browser test will say so"; fi; \
+	fi
+
 # The main job on the embedded default: build the sim-mae-tiny encoder once (MAE on expert-demo
 # frames), then expert demos on the three CortexBench tasks, features from sim-mae-tiny and the
 # random-init ViT-tiny, BC, seeded evaluation, results/runs/*.json and results/LEADERBOARD.md.
@@ -24,10 +35,10 @@ demo: setup
 	$(BIN)/h2r-eval pretrain --preset sim-mae-tiny
 	$(BIN)/h2r-eval --encoder sim-mae-tiny,random-vit-tiny --suite cortexbench --policy bc --preset quick
 
-test: setup
+test: setup browser
 	$(BIN)/python -m pytest -q
 
-test-all: setup
+test-all: setup browser
 	$(BIN)/python -m pytest -q -m "slow or not slow"
 
 bench: setup

@@ -45,6 +45,29 @@ def check_choice(kind: str, value: str, choices: Sequence[str]) -> str:
     return value
 
 
+def env_option_names(spec: TaskSpec) -> list[str]:
+    """The keyword options ``gym.make(spec.env_id, ...)`` accepts (the env class's and :class:`H2REnv`'s)."""
+    import inspect
+
+    from h2r_base.plugins import resolve
+
+    names: set[str] = {"max_episode_steps"}  # Gymnasium's own
+    for cls in resolve(spec.entry_point).__mro__:
+        if cls is gym.Env:
+            break
+        if "__init__" in vars(cls):
+            params = inspect.signature(cls.__init__).parameters.values()
+            names |= {p.name for p in params if p.kind is p.KEYWORD_ONLY or p.kind is p.POSITIONAL_OR_KEYWORD}
+    return sorted(names - {"self", "spec", "task"})
+
+
+def check_env_options(spec: TaskSpec, options: dict[str, Any]) -> None:
+    """Raise :class:`UnknownNameError` for an option ``spec``'s env does not take."""
+    valid = env_option_names(spec)
+    for name in options:
+        check_choice(f"option of {spec.env_id}", name, valid)
+
+
 class H2REnv(gym.Env):
     """Base class of every ``h2r/`` env: spaces, option checks, action checks and the info layout.
 

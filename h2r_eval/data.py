@@ -180,10 +180,14 @@ class DemoStore:
         cameras: tuple[str, ...],
         image_size: int,
         lighting: str = "default",
+        env_options: dict[str, Any] | None = None,
         max_episode_steps: int | None = None,
         progress: bool = True,
     ) -> tuple[DemoSet, int]:
         """Record (or reuse) expert demos for ``seeds``.
+
+        ``env_options`` (env constructor options beyond cameras, size and lighting, such as an action
+        mode) are part of the entry's key.
 
         Returns:
             The demo set and the number of expert steps actually simulated (0 when all were cached).
@@ -193,12 +197,13 @@ class DemoStore:
         from h2r_envs import experts
 
         expert = experts.make(env_id)
+        extra = {"env_options": dict(env_options)} if env_options else {}
         demo_set = self.open(self.meta(env_id, tuple(cameras), image_size, lighting,
-                                       f"{type(expert).__name__}/{expert.version}"), list(seeds))
+                                       f"{type(expert).__name__}/{expert.version}", **extra), list(seeds))
         missing = [s for s in seeds if str(s) not in demo_set.index and not demo_set.adopt_unindexed(s)]
         expert_steps = 0
         if missing:
-            kwargs = {"cameras": tuple(cameras), "image_size": image_size, "lighting": lighting}
+            kwargs = {**(env_options or {}), "cameras": tuple(cameras), "image_size": image_size, "lighting": lighting}
             if max_episode_steps is not None:
                 kwargs["max_episode_steps"] = max_episode_steps
             env = gym.make(env_id, **kwargs)

@@ -8,6 +8,7 @@ the policy, evaluates it on the shared evaluation seeds and saves the cell.
 
 from __future__ import annotations
 
+import shutil
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,13 +17,14 @@ from typing import Any
 import numpy as np
 
 from h2r_base.errors import ConfigError, UnknownNameError
-from h2r_envs.core import check_choice
+from h2r_base.storage import h2r_home
+from h2r_envs.core import check_choice, check_env_options
 from h2r_envs.lighting import LIGHTING_MODES
 from h2r_envs.specs import TaskSpec, suite_specs
 from h2r_eval.data import DemoSet, DemoStore
 from h2r_eval.features import FeatureCache
-from h2r_eval.policies import get_policy
-from h2r_eval.policies.base import Actor, PolicyConfig, PolicySpec, TrainContext
+from h2r_eval.policies import get_policy, load_actor
+from h2r_eval.policies.base import CARD_FILE, Actor, PolicyConfig, PolicySpec, TrainContext
 from h2r_eval.presets import Preset
 from h2r_eval.results import RESULTS_DIR, RunRecord, asset_hash, package_versions
 from h2r_eval.rollout import EvalSettings, eval_seeds, evaluate
@@ -40,10 +42,17 @@ class RunRequest:
     train_seeds: tuple[int, ...] | None = None
     cameras: tuple[str, ...] | None = None
     lighting: str = "default"
+    """Evaluation lighting."""
+    demo_lighting: str = "default"
+    """Lighting of the recorded demos (``randomized``: training-time light augmentation)."""
+    env_options: dict[str, Any] = field(default_factory=dict)
+    """Further env constructor options for demos and evaluation (e.g. an action mode)."""
     end_on_success: bool = True
     checkpoint: str | None = None
     policy_options: dict[str, Any] = field(default_factory=dict)
     """Policy settings by field name (``--mode finetune`` is ``{"mode": "finetune"}``); applied last."""
+    eval_every: int | None = None
+    """Also evaluate every this many epochs (max-over-training, reported only when asked for)."""
     save_policies: Path | None = None
     results_dir: Path = RESULTS_DIR
     demo_store: DemoStore = field(default_factory=DemoStore)
@@ -67,12 +76,16 @@ class RunRequest:
 
         get_policy(self.policy)
         check_choice("lighting", self.lighting, LIGHTING_MODES)
+        check_choice("demo lighting", self.demo_lighting, LIGHTING_MODES)
+        if self.eval_every is not None and self.eval_every <= 0:
+            raise ConfigError(f"eval_every must be a positive number of epochs, got {self.eval_every}")
         if self.encoder not in encoders.names():
             raise UnknownNameError("encoder", self.encoder, encoders.names())
         specs = self.specs()
         for spec in specs:
             for cam in self.cameras or ():
                 check_choice(f"camera of {spec.env_id}", cam, spec.cameras)
+            check_env_options(spec, self.env_options)
             self.policy_config(spec)
         sizes = {self.preset.for_task(s).encoder_input_size for s in specs}
         if len(sizes) > 1:
@@ -111,9 +124,21 @@ class Run:
             raise ConfigError(f"{request.encoder} reads no pixels: it has neither spatial tokens nor a network "
                               f"to fine-tune")
         self.record = RunRecord(self._config(), request.results_dir)
-        self.record.data["fingerprints"].update(
-            packages=package_versions([p.spec for p in self.plans]), assets={p.spec.env_id: asset_hash(p.spec) for p in self.plans},
-            encoder=self.encoder.describe())
+        self.stack = {"packages": package_versions([p.spec for p in self.plans]),
+                      "assets": {p.spec.env_id: asset_hash(p.spec) for p in self.plans}}
+        recorded = self.record.data["fingerprints"]
+        if not recorded:  # a new result file (an existing one keeps what its cells were made with)
+            recorded.update(self.stack, encoder=self.encoder.describe())
+
+    def check_stack(self) -> None:
+        """Refuse to add cells to a result file made with other package versions or asset files."""
+        recorded = self.record.data["fingerprints"]
+        for what in ("packages", "assets"):
+            theirs, ours = recorded.get(what, {}), self.stack[what]
+            changed = sorted(k for k in set(theirs) | set(ours) if theirs.get(k) != ours.get(k))
+            if changed:
+                raise ConfigError(f"{self.record.path} was made with other {what} ({', '.join(changed)}); move it "
+                                  "away or pass another --results to run with this install")
 
     def _plan(self, spec: TaskSpec) -> TaskPlan:
         preset = self.request.preset.for_task(spec)
@@ -133,6 +158,9 @@ class Run:
             "tasks": list(by_task),
             "train_seeds": list(r.seeds()),
             "lighting": r.lighting,
+            "demo_lighting": r.demo_lighting,
+            "env_options": dict(r.env_options),
+            "eval_every": r.eval_every,
             "end_on_success": r.end_on_success,
             "checkpoint_rule": "final",
             "augmentation": "none",
@@ -149,12 +177,13 @@ class Run:
         t0 = time.perf_counter()
         demos, expert_steps = self.request.demo_store.record(
             plan.spec.env_id, plan.demo_seeds, cameras=plan.cameras, image_size=plan.preset.image_size,
-            progress=self.request.progress)
+            lighting=self.request.demo_lighting, env_options=self.request.env_options, progress=self.request.progress)
         good = demos.successful_seeds()
         if not good:
             raise ConfigError(f"the expert of {plan.spec.env_id} succeeded on none of the demo seeds")
         self.record.count(expert_steps=expert_steps)
         self.record.data["fingerprints"].setdefault("demos", {})[plan.spec.env_id] = demos.fingerprint
+        self.record.data["fingerprints"].setdefault("demo_keys", {})[plan.spec.env_id] = demos.directory.name
         self.record.time(demos_s=time.perf_counter() - t0)
         return demos, good
 
@@ -174,38 +203,71 @@ class Run:
         self.record.time(features_s=time.perf_counter() - t0)
         return episodes
 
-    def train(self, plan: TaskPlan, episodes: list[dict], seed: int) -> Actor:
-        context = TrainContext(encoder=self.encoder, cameras=plan.cameras, progress=self.request.progress,
-                               desc=f"train {self.policy.name} {plan.spec.task} seed {seed}")
-        actor = self.policy.train(episodes, plan.policy_config, seed, context)
-        if self.request.save_policies is not None:
-            actor.save(Path(self.request.save_policies) / self.record.id / f"{plan.spec.task}-seed{seed}")
-        return actor
+    def policy_dir(self, plan: TaskPlan, seed: int) -> Path:
+        """Where a cell's trained policy is kept until the cell is finished (or for good: ``--save-policies``)."""
+        root = Path(self.request.save_policies) if self.request.save_policies is not None else h2r_home() / "policies"
+        return root / self.record.id / f"{plan.spec.task}-seed{seed}"
 
-    def evaluate(self, plan: TaskPlan, actor: Actor, seed: int):
-        settings = EvalSettings(cameras=plan.cameras, image_size=plan.preset.image_size, lighting=self.request.lighting,
-                                max_episode_steps=plan.preset.max_episode_steps,
-                                end_on_success=self.request.end_on_success, n_envs=plan.preset.n_envs)
-        return evaluate(plan.spec.env_id, self.encoder, actor, plan.eval_seeds, settings,
-                        progress=self.request.progress, desc=f"eval {plan.spec.task} seed {seed}")
+    def train(self, plan: TaskPlan, episodes: list[dict], seed: int) -> tuple[Actor, list[dict]]:
+        """Train one policy; with ``eval_every``, also evaluate it during training (returned checkpoints)."""
+        checkpoints: list[dict] = []
+
+        def on_checkpoint(actor: Actor, epoch: int) -> None:
+            result = self.evaluate(plan, actor, seed, desc=f"eval {plan.spec.task} seed {seed} epoch {epoch}")
+            checkpoints.append({"epoch": epoch, "success_rate": _rate(result.episodes), "episodes": result.episodes})
+
+        context = TrainContext(encoder=self.encoder, cameras=plan.cameras, progress=self.request.progress,
+                               desc=f"train {self.policy.name} {plan.spec.task} seed {seed}",
+                               checkpoint_every=self.request.eval_every,
+                               on_checkpoint=on_checkpoint if self.request.eval_every else None)
+        return self.policy.train(episodes, plan.policy_config, seed, context), checkpoints
+
+    def evaluate(self, plan: TaskPlan, actor: Actor, seed: int, *, finished=None, on_episode=None, desc=None):
+        r = self.request
+        settings = EvalSettings(cameras=plan.cameras, image_size=plan.preset.image_size, lighting=r.lighting,
+                                max_episode_steps=plan.preset.max_episode_steps, end_on_success=r.end_on_success,
+                                n_envs=plan.preset.n_envs, env_options=dict(r.env_options))
+        return evaluate(plan.spec.env_id, self.encoder, actor, plan.eval_seeds, settings, finished=finished,
+                        on_episode=on_episode, progress=r.progress, desc=desc or f"eval {plan.spec.task} seed {seed}")
 
     def run_cell(self, plan: TaskPlan, episodes: list[dict], n_demos: int, seed: int) -> None:
-        """Train, evaluate and save one (task, training seed) cell."""
+        """Train, evaluate and save one (task, training seed) cell, resuming a partial one.
+
+        A partial cell (killed during its evaluation) keeps its finished episodes; its trained policy
+        was saved before the evaluation started and is loaded instead of trained again.
+        """
+        env_id = plan.spec.env_id
+        cell, policy_dir = self.record.cell(env_id, seed), self.policy_dir(plan, seed)
         t0 = time.perf_counter()
-        actor = self.train(plan, episodes, seed)
+        if cell is not None and (policy_dir / CARD_FILE).is_file():
+            actor = load_actor(policy_dir, self.encoder)
+        else:
+            actor, checkpoints = self.train(plan, episodes, seed)  # the same policy as before a kill
+            actor.save(policy_dir)
+            cell = {"partial": True, "episodes": (cell or {}).get("episodes", []), "demos_used": n_demos,
+                    "final_train_loss": actor.losses[-1] if actor.losses else None, "checkpoints": checkpoints}
+            self.record.add_cell(env_id, seed, cell)
+            self.record.save()
         t1 = time.perf_counter()
-        result = self.evaluate(plan, actor, seed)
+        result = self.evaluate(plan, actor, seed, finished={e["seed"]: e for e in cell["episodes"]},
+                               on_episode=lambda e: self.record.add_episode(env_id, seed, e))
         t2 = time.perf_counter()
-        self.record.add_cell(plan.spec.env_id, seed, {
-            "demos_used": n_demos,
-            "final_train_loss": actor.losses[-1] if actor.losses else None,
-            "success_rate": float(np.mean([e["success"] for e in result.episodes])),
-            "episodes": result.episodes,
-            "timings": {"train_s": round(t1 - t0, 3), "eval_s": round(t2 - t1, 3), **result.timings.as_dict()},
-        })
+        cell.update(success_rate=_rate(result.episodes), episodes=result.episodes,
+                    timings={"train_s": round(t1 - t0, 3), "eval_s": round(t2 - t1, 3), **result.timings.as_dict()})
+        cell.pop("partial")
+        if not cell.get("checkpoints"):
+            cell.pop("checkpoints", None)
         self.record.count(eval_frames_encoded=result.frames_encoded)
         self.record.time(train_s=t1 - t0, eval_s=t2 - t1)
         self.record.save()
+        if self.request.save_policies is None:
+            shutil.rmtree(policy_dir, ignore_errors=True)
+            if policy_dir.parent.is_dir() and not any(policy_dir.parent.iterdir()):
+                policy_dir.parent.rmdir()
+
+
+def _rate(episodes: list[dict]) -> float:
+    return float(np.mean([e["success"] for e in episodes])) if episodes else 0.0
 
 
 def run(request: RunRequest) -> RunRecord:
@@ -213,6 +275,8 @@ def run(request: RunRequest) -> RunRecord:
     t_start = time.perf_counter()
     job = Run(request)
     seeds = request.seeds()
+    if not all(job.record.has(p.spec.env_id, s) for p in job.plans for s in seeds):
+        job.check_stack()
     for plan in job.plans:
         todo = [s for s in seeds if not job.record.has(plan.spec.env_id, s)]
         if not todo:

@@ -1,14 +1,27 @@
-"""Tables of results: the run summary printed by ``h2r-eval`` and ``results/LEADERBOARD.md``."""
+"""Tables of results: the run summary printed by ``h2r-eval``, ``results/LEADERBOARD.md`` and
+``results/leaderboard.html``.
+
+A leaderboard row is one configuration: encoder, policy, preset and the protocol (evaluation and demo
+lighting, cameras, env options, policy settings that differ from the policy's defaults, training
+seeds), so a ``--lighting disturbed`` run and a default run are two rows. The newest run of each
+configuration is shown (a re-built encoder keeps its row). Runs of one section must share their
+fingerprints (see :mod:`h2r_eval.tables.fingerprints`) unless ``allow_mismatch``, which marks them.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-from h2r_base.storage import atomic_write_text
+import numpy as np
+
+from h2r_base.errors import ConfigError
+from h2r_base.storage import atomic_write_text, config_hash
 from h2r_envs.specs import get_spec
-from h2r_eval.results import RESULTS_DIR, load_runs, task_outcomes
-from h2r_eval.stats import wilson_interval
+from h2r_eval.results import RESULTS_DIR, finished_cells, load_runs, task_outcomes
+from h2r_eval.stats import iqm, stratified_bootstrap, wilson_interval
+
+MARK = "‡"
 
 
 def cell_text(k: int, n: int) -> str:
@@ -24,7 +37,7 @@ def metric_means(run: dict[str, Any], env_id: str) -> dict[str, float]:
 
     PushT's is Diffusion Policy's score: the mean over episodes of the maximum coverage reached.
     """
-    episodes = [e for cell in run["results"].get(env_id, {}).values() for e in cell["episodes"]]
+    episodes = [e for cell in finished_cells(run, env_id).values() for e in cell["episodes"]]
     out = {}
     for metric in get_spec(env_id).metrics:
         values = [e[metric.name] for e in episodes if metric.name in e]
@@ -33,13 +46,47 @@ def metric_means(run: dict[str, Any], env_id: str) -> dict[str, float]:
     return out
 
 
-def markdown_table(runs: list[dict[str, Any]]) -> str:
+def protocol(run: dict[str, Any]) -> str:
+    """What a run's protocol changes from the defaults, in a few words (``""`` for none)."""
+    from h2r_eval.policies import get_policy
+
+    cfg, parts = run["config"], []
+    if cfg.get("lighting", "default") != "default":
+        parts.append(f"eval light {cfg['lighting']}")
+    if cfg.get("demo_lighting", "default") != "default":
+        parts.append(f"demo light {cfg['demo_lighting']}")
+    parts += [f"{k}={v}" for k, v in sorted(cfg.get("env_options", {}).items())]
+    defaults = get_policy(cfg["policy"]).config().as_dict()
+    changed = {k: v for s in cfg.get("policy_settings", {}).values() for k, v in s.items()
+               if k in ("mode", "inputs", "temporal_ensemble") and v != defaults.get(k)}
+    parts += [f"{k}={v}" for k, v in sorted(changed.items())]
+    for env_id, cams in cfg.get("cameras", {}).items():
+        if tuple(cams) != get_spec(env_id).default_cameras:
+            parts.append(f"cameras {','.join(cams)}")
+            break
+    parts.append(f"seeds {','.join(map(str, cfg['train_seeds']))}")
+    if cfg.get("eval_every"):
+        parts.append(f"eval every {cfg['eval_every']} epochs")
+    return "; ".join(parts)
+
+
+def overall(run: dict[str, Any]) -> tuple[float, float, float] | None:
+    """IQM of the run's per-task success rates with a stratified-bootstrap interval (in percent)."""
+    groups = [[float(e["success"]) for c in finished_cells(run, t).values() for e in c["episodes"]]
+              for t in run["config"]["tasks"]]
+    groups = [g for g in groups if g]
+    if not groups:
+        return None
+    point, lo, hi = stratified_bootstrap(groups, iqm if len(groups) > 2 else np.mean)
+    return 100 * point, 100 * lo, 100 * hi
+
+
+def markdown_table(runs: list[dict[str, Any]], marked: set[str] = frozenset()) -> str:
     """One Markdown table: a row per run, a column per task, cells as :func:`cell_text`."""
     tasks = list(dict.fromkeys(t for r in runs for t in r["config"]["tasks"]))
     names = [get_spec(t).task for t in tasks]
-    header = "| encoder | policy | preset | " + " | ".join(names) + " | episodes/task |"
-    sep = "|" + "---|" * (4 + len(tasks))
-    lines = [header, sep]
+    header = "| encoder | policy | preset | protocol | " + " | ".join(names) + " | IQM | episodes/task |"
+    lines = [header, "|" + "---|" * (6 + len(tasks))]
     for r in runs:
         cfg = r["config"]
         cells, counts = [], set()
@@ -50,39 +97,71 @@ def markdown_table(runs: list[dict[str, Any]]) -> str:
                 text += f"; {label} {value:.3f}"
             cells.append(text)
             counts.add(n)
-        lines.append(
-            f"| {cfg['encoder']} | {cfg['policy']} | {cfg['preset']} | " + " | ".join(cells)
-            + f" | {'/'.join(str(c) for c in sorted(counts))} |"
-        )
+        agg = overall(r)
+        agg_text = "–" if agg is None else f"{agg[0]:.1f} [{agg[1]:.1f}, {agg[2]:.1f}]"
+        mark = MARK if r["run_id"] in marked else ""
+        lines.append(f"| {cfg['encoder']}{mark} | {cfg['policy']} | {cfg['preset']} | {protocol(r)} | "
+                     + " | ".join(cells) + f" | {agg_text} | {'/'.join(str(c) for c in sorted(counts))} |")
     return "\n".join(lines)
 
 
-def leaderboard(results_dir: Path = RESULTS_DIR) -> str:
-    """The text of ``LEADERBOARD.md``: one section per suite, newest run per configuration."""
-    runs = load_runs(results_dir)
-    latest: dict[tuple, dict[str, Any]] = {}
-    for r in runs:
-        c = r["config"]
-        latest[(c["suite"], c["encoder"], c["policy"], c["preset"], tuple(c["tasks"]))] = r
-    out = [
-        "# h2r leaderboard",
-        "",
-        "Success rate (%) per task with its Wilson 95% interval, pooled over training seeds, on the",
-        "fixed evaluation seeds `100000 + i` (identical for every encoder). Tasks with a declared metric add",
-        "its mean over episodes: PushT's score is Diffusion Policy's (the maximum coverage reached), the",
-        "number the paper reports for PushT. Checkpoint rule: final checkpoint. Generated by",
-        "`h2r-eval report` from `results/runs/*.json`.",
-        "",
-    ]
-    for suite in sorted({k[0] for k in latest}):
-        rows = [r for k, r in latest.items() if k[0] == suite]
-        out += [f"## {suite}", "", markdown_table(rows), ""]
-    if not latest:
+def leaderboard_key(run: dict[str, Any]) -> str:
+    """Everything a run's configuration says except the encoder's fingerprint (a re-built encoder)."""
+    return config_hash({k: v for k, v in run["config"].items() if k != "encoder_fingerprint"})
+
+
+def sections(results_dir: Path = RESULTS_DIR, *, allow_mismatch: bool = False) -> dict[str, tuple[list, set[str]]]:
+    """Per suite, its newest run per configuration and the ids of runs with conflicting fingerprints.
+
+    Raises:
+        ConfigError: conflicting fingerprints within a suite, unless ``allow_mismatch``.
+    """
+    from h2r_eval.tables.fingerprints import fingerprint_conflicts
+
+    latest: dict[str, dict[str, Any]] = {}
+    for r in load_runs(results_dir):
+        latest[leaderboard_key(r)] = r
+    out = {}
+    for suite in sorted({r["config"]["suite"] for r in latest.values()}):
+        runs = [r for r in latest.values() if r["config"]["suite"] == suite]
+        conflicts, marked = fingerprint_conflicts(runs)
+        if conflicts and not allow_mismatch:
+            raise ConfigError(f"the {suite} leaderboard would mix runs with different fingerprints ({conflicts[0]}); "
+                              "rerun them with one stack, or pass --allow-mismatch to show them marked")
+        out[suite] = (runs, marked)
+    return out
+
+
+INTRO = [
+    "Success rate (%) per task with its Wilson 95% interval, pooled over training seeds, on the",
+    "fixed evaluation seeds `100000 + i` (identical for every encoder). Tasks with a declared metric add",
+    "its mean over episodes: PushT's score is Diffusion Policy's (the maximum coverage reached), the",
+    "number the paper reports for PushT. IQM: the interquartile mean of a row's task success rates",
+    "(the mean for fewer than three tasks) with a stratified-bootstrap 95% interval. A row is one",
+    "configuration (encoder, policy, preset, protocol). Checkpoint rule: final checkpoint. Generated by",
+    "`h2r-eval report` from `results/runs/*.json`.",
+]
+
+
+def leaderboard(results_dir: Path = RESULTS_DIR, *, allow_mismatch: bool = False) -> str:
+    """The text of ``LEADERBOARD.md``: one section per suite."""
+    out = ["# h2r leaderboard", "", *INTRO, ""]
+    found = sections(results_dir, allow_mismatch=allow_mismatch)
+    for suite, (runs, marked) in found.items():
+        out += [f"## {suite}", "", markdown_table(runs, marked), ""]
+        if marked:
+            out += [f"{MARK} fingerprints differ from another row's (shown with --allow-mismatch).", ""]
+    if not found:
         out.append("No runs yet: `h2r-eval --encoder random-vit-tiny --suite cortexbench --policy bc --preset quick`.")
     return "\n".join(out) + "\n"
 
 
-def write_leaderboard(results_dir: Path = RESULTS_DIR) -> Path:
-    path = Path(results_dir) / "LEADERBOARD.md"
-    atomic_write_text(path, leaderboard(results_dir))
-    return path
+def write_leaderboard(results_dir: Path = RESULTS_DIR, *, allow_mismatch: bool = False) -> list[Path]:
+    """Write ``LEADERBOARD.md`` and ``leaderboard.html``; returns their paths."""
+    from h2r_eval.leaderboard_html import leaderboard_html
+
+    md = Path(results_dir) / "LEADERBOARD.md"
+    atomic_write_text(md, leaderboard(results_dir, allow_mismatch=allow_mismatch))
+    html = Path(results_dir) / "leaderboard.html"
+    atomic_write_text(html, leaderboard_html(results_dir, allow_mismatch=allow_mismatch))
+    return [md, html]

@@ -2,7 +2,9 @@
 
 A run is one encoder x suite x policy x preset over its tasks and training seeds; its id is a hash of
 that configuration (encoder fingerprint included). The file is rewritten atomically after every
-finished (task, training seed) cell, so a killed run resumes where it stopped.
+finished evaluation episode (the cell is marked ``partial`` until its last one) and every finished
+(task, training seed) cell, so a killed run resumes where it stopped without redoing or losing an
+episode. Counter ``eval_episodes`` counts the episodes actually run.
 """
 
 from __future__ import annotations
@@ -92,17 +94,31 @@ class RunRecord:
                 "created": now(),
                 "config": config,
                 "fingerprints": {},
-                "counters": {"expert_steps": 0, "frames_encoded": 0, "eval_frames_encoded": 0},
+                "counters": {"expert_steps": 0, "frames_encoded": 0, "eval_frames_encoded": 0, "eval_episodes": 0},
                 "results": {},
                 "timings": {},
                 "complete": False,
             }
 
+    def cell(self, env_id: str, seed: int) -> dict[str, Any] | None:
+        """The (possibly partial) cell of one task and training seed."""
+        return self.data["results"].get(env_id, {}).get(str(seed))
+
     def has(self, env_id: str, seed: int) -> bool:
-        return str(seed) in self.data["results"].get(env_id, {})
+        """Whether the cell is finished (a partial one is resumed)."""
+        cell = self.cell(env_id, seed)
+        return cell is not None and not cell.get("partial", False)
 
     def add_cell(self, env_id: str, seed: int, cell: dict[str, Any]) -> None:
         self.data["results"].setdefault(env_id, {})[str(seed)] = cell
+
+    def add_episode(self, env_id: str, seed: int, episode: dict[str, Any], **cell_fields: Any) -> None:
+        """Append one finished evaluation episode to a partial cell and save at once."""
+        cell = self.data["results"].setdefault(env_id, {}).setdefault(str(seed), {"partial": True, "episodes": []})
+        cell.update(cell_fields)
+        cell["episodes"].append(episode)
+        self.count(eval_episodes=1)
+        self.save()
 
     def count(self, **counts: int) -> None:
         for k, v in counts.items():
@@ -127,10 +143,15 @@ def load_runs(results_dir: Path = RESULTS_DIR) -> list[dict[str, Any]]:
     return sorted(runs, key=lambda d: d.get("created", ""))
 
 
+def finished_cells(run: dict[str, Any], env_id: str) -> dict[str, dict[str, Any]]:
+    """The finished cells of one task, by training seed."""
+    return {seed: cell for seed, cell in run["results"].get(env_id, {}).items() if not cell.get("partial")}
+
+
 def task_outcomes(run: dict[str, Any], env_id: str) -> tuple[int, int]:
-    """``(successes, episodes)`` pooled over the run's training seeds for one task."""
+    """``(successes, episodes)`` pooled over the run's finished training-seed cells for one task."""
     k = n = 0
-    for cell in run["results"].get(env_id, {}).values():
+    for cell in finished_cells(run, env_id).values():
         k += sum(bool(e["success"]) for e in cell["episodes"])
         n += len(cell["episodes"])
     return k, n

@@ -15,6 +15,7 @@ active envs in one encoder call per camera. ``lazy=False`` renders and encodes e
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -53,6 +54,8 @@ class EvalSettings:
     """Envs stepped in lockstep."""
     lazy: bool = True
     """Render and encode only the steps the actor reads."""
+    env_options: dict[str, Any] = field(default_factory=dict)
+    """Further env constructor options (an action mode, ...), as the demos were recorded with."""
 
 
 @dataclass
@@ -143,7 +146,7 @@ class Observer:
 
 def make_eval_envs(env_id: str, encoder: Encoder, settings: EvalSettings, n: int) -> list[gym.Env]:
     """``n`` envs for evaluating on ``env_id``: state mode for pseudo-encoders, lazy pixels otherwise."""
-    kwargs: dict[str, Any] = {"image_size": settings.image_size, "lighting": settings.lighting}
+    kwargs: dict[str, Any] = {**settings.env_options, "image_size": settings.image_size, "lighting": settings.lighting}
     if encoder.needs_pixels:
         kwargs.update(cameras=tuple(settings.cameras), lazy_pixels=True)
     else:
@@ -183,26 +186,34 @@ def _run_wave(envs: list[gym.Env], wave: list[int], actor: Actor, observer: Obse
 
 
 def evaluate(env_id: str, encoder: Encoder, actor: Actor, seeds: list[int], settings: EvalSettings, *,
+             finished: dict[int, dict[str, Any]] | None = None, on_episode: Callable[[dict], None] | None = None,
              progress: bool = True, desc: str = "eval") -> Evaluation:
     """Evaluate ``actor`` on ``seeds``: waves of ``settings.n_envs`` lockstep envs.
 
     ``actor.reads`` says what it gets each step (see :data:`h2r_eval.policies.base.INPUT_KINDS`).
+
+    Args:
+        finished: Episodes of ``seeds`` already run (a resumed cell): kept, not run again.
+        on_episode: Called with each episode's record as soon as it ends (the pipeline saves it).
     """
-    n_envs = max(1, min(settings.n_envs, len(seeds)))
-    envs = make_eval_envs(env_id, encoder, settings, n_envs)
+    done: dict[int, dict[str, Any]] = dict(finished or {})
+    todo = [s for s in seeds if s not in done]
+    n_envs = max(1, min(settings.n_envs, len(todo)))
+    envs = make_eval_envs(env_id, encoder, settings, n_envs) if todo else []
     metrics = get_spec(env_id).metrics
     timings = RolloutTimings()
     observer = Observer(encoder, actor.reads, tuple(settings.cameras), timings)
-    done: dict[int, dict[str, Any]] = {}
-    bar = progress_bar(total=len(seeds), desc=desc, unit="ep", enabled=progress)
+    bar = progress_bar(total=len(todo), desc=desc, unit="ep", enabled=progress)
 
     def on_done(record: dict[str, Any]) -> None:
         done[record["seed"]] = record
         bar.update(1)
+        if on_episode is not None:
+            on_episode(record)
 
     try:
-        for start in range(0, len(seeds), n_envs):
-            wave = seeds[start : start + n_envs]
+        for start in range(0, len(todo), n_envs):
+            wave = todo[start : start + n_envs]
             # Sampling policies (Diffusion Policy's noise) draw from torch's global generator, which
             # torch seeds at random in every process: seed it from the wave's first evaluation seed
             # (and restore it afterwards), so a cell's episodes are the same in every run.

@@ -6,7 +6,11 @@
     h2r-eval demos record --suite S [--tasks T ...] [--n N] [--preset P]
     h2r-eval demos export --suite S --tasks T [--n N] --to DIR
     h2r-eval demos import FORMAT FILE --env ID [--cameras C] [--image-size 84]
-    h2r-eval report
+    h2r-eval table ID [--preset P] [--rows R,...] [--policy P] [--stand-in [ROW=]E] [--format text|markdown|latex|csv|json]
+                      [--select final|max] [--allow-mismatch] [--no-run]
+    h2r-eval table --list
+    h2r-eval report [--allow-mismatch]
+    h2r-eval submit RESULT.json
     h2r-eval envs [--suite S] [--tag T] [--episodes 20]
     h2r-eval encoders
     h2r-eval policies
@@ -87,6 +91,12 @@ def _add_run(sub) -> None:
     run.add_argument("--seeds", type=_seeds, help="training seeds, e.g. 0,1,2 (default: the preset's)")
     run.add_argument("--checkpoint", help="weights file for the encoder")
     run.add_argument("--lighting", default="default", help="evaluation lighting: default | disturbed | randomized")
+    run.add_argument("--demo-lighting", default="default",
+                     help="lighting of the recorded demos (randomized: training-time light augmentation)")
+    run.add_argument("--env-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
+                     help="an env constructor option for demos and evaluation, e.g. --env-option action_mode=delta")
+    run.add_argument("--eval-every", type=_positive, metavar="EPOCHS",
+                     help="also evaluate every EPOCHS epochs (for max-over-training; the final checkpoint is the default)")
     run.add_argument("--no-end-on-success", action="store_true", help="run episodes to the step limit")
     run.add_argument("--results", type=Path, default=Path("results"), help="results directory (default: results)")
     run.add_argument("--mode", help="policy option 'mode': frozen (cached encoder outputs) | finetune (dp, act)")
@@ -135,13 +145,43 @@ def _add_pretrain(sub) -> None:
     pre.add_argument("--no-progress", action="store_true")
 
 
+def _stand_in(text: str) -> tuple[str | None, str]:
+    """``ENCODER`` (every row without weights) or ``ROW=ENCODER``."""
+    row, sep, encoder = text.rpartition("=")
+    return (row if sep else None), encoder
+
+
+def _add_table(sub) -> None:
+    tab = sub.add_parser("table", help="run the missing cells of a paper table and print it beside the paper")
+    tab.add_argument("table", nargs="?", help="the paper's table id, e.g. il_res (see --list)")
+    tab.add_argument("--list", action="store_true", help="list every table: envs, encoders, what is present")
+    tab.add_argument("--preset", help="protocol of the cells (default: the spec's, paper)")
+    tab.add_argument("--rows", type=_csv_list, help="only these rows, comma-separated (the paper's labels)")
+    tab.add_argument("--policy", help="only the cells trained with this policy")
+    tab.add_argument("--stand-in", type=_stand_in, action="append", default=[], metavar="[ROW=]ENCODER",
+                     help="run this encoder where a row's weights are missing (labelled stand-in everywhere)")
+    tab.add_argument("--format", default="text", help="text | markdown | latex | csv | json (default: text)")
+    tab.add_argument("--out", type=Path, help="also write the output to this file")
+    tab.add_argument("--select", default="final", help="final (default) | max: max over training, labelled")
+    tab.add_argument("--eval-every", type=_positive, default=10, help="--select max: evaluate every N epochs")
+    tab.add_argument("--allow-mismatch", action="store_true", help="show runs with different fingerprints, marked")
+    tab.add_argument("--no-run", action="store_true", help="only show what results/ holds")
+    tab.add_argument("--results", type=Path, default=Path("results"), help="results directory (default: results)")
+    tab.add_argument("--no-progress", action="store_true")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="h2r-eval", description="Score frozen visual encoders on the H2R paper's protocol.")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
     _add_run(sub)
     _add_demos(sub)
-    rep = sub.add_parser("report", help="write results/LEADERBOARD.md from results/runs/*.json")
+    _add_table(sub)
+    rep = sub.add_parser("report", help="write results/LEADERBOARD.md and results/leaderboard.html")
     rep.add_argument("--results", type=Path, default=Path("results"))
+    rep.add_argument("--allow-mismatch", action="store_true", help="show runs with different fingerprints, marked")
+    sbm = sub.add_parser("submit", help="validate an external result file and add it to results/runs/")
+    sbm.add_argument("path", type=Path, help="the result JSON")
+    sbm.add_argument("--results", type=Path, default=Path("results"))
     envs = sub.add_parser("envs", help="list env ids, cameras and measured expert success")
     envs.add_argument("--suite", help="only this suite")
     envs.add_argument("--tag", help="only tasks with this tag (e.g. metaworld, robosuite)")

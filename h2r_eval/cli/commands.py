@@ -29,9 +29,10 @@ def cmd_run(args) -> int:
         RunRequest(encoder=e, suite=args.suite, policy=args.policy, preset=preset, tasks=_split_tasks(args.tasks),
                    train_seeds=tuple(args.seeds) if args.seeds else None,
                    cameras=tuple(args.cameras) if args.cameras else None, lighting=args.lighting,
+                   demo_lighting=args.demo_lighting, env_options=dict(args.env_option),
                    end_on_success=not args.no_end_on_success, checkpoint=args.checkpoint,
-                   policy_options=policy_options(args), save_policies=args.save_policies, results_dir=args.results,
-                   progress=not args.no_progress)
+                   policy_options=policy_options(args), eval_every=args.eval_every, save_policies=args.save_policies,
+                   results_dir=args.results, progress=not args.no_progress)
         for e in args.encoder
     ]
     for r in requests:  # every name is checked before any work starts
@@ -47,7 +48,8 @@ def cmd_run(args) -> int:
         records.append(rec.data)
     print()
     print(markdown_table(records))
-    print(f"\n[h2r-eval] leaderboard: {write_leaderboard(args.results)}")
+    paths = write_leaderboard(args.results, allow_mismatch=True)  # a run never fails on older runs' fingerprints
+    print(f"\n[h2r-eval] leaderboard: {', '.join(map(str, paths))}")
     return 0
 
 
@@ -165,9 +167,42 @@ def cmd_policies(args) -> int:
 def cmd_report(args) -> int:
     from h2r_eval.report import write_leaderboard
 
-    print(f"wrote {write_leaderboard(args.results)}")
+    for path in write_leaderboard(args.results, allow_mismatch=args.allow_mismatch):
+        print(f"wrote {path}")
     return 0
 
 
-COMMANDS = {"run": cmd_run, "demos": cmd_demos, "report": cmd_report, "envs": cmd_envs, "encoders": cmd_encoders,
-            "policies": cmd_policies, "pretrain": cmd_pretrain}
+def cmd_table(args) -> int:
+    from h2r_eval.tables import get_table_spec
+    from h2r_eval.tables.build import build_table
+    from h2r_eval.tables.listing import list_tables
+    from h2r_eval.tables.render import render
+
+    if args.list:
+        print(list_tables(), end="")
+        return 0
+    if not args.table:
+        raise ConfigError("name a table (h2r-eval table il_res) or pass --list")
+    build = build_table(get_table_spec(args.table), preset=args.preset, rows=args.rows, policy=args.policy,
+                        stand_ins=dict(args.stand_in), results_dir=args.results, select=args.select,
+                        eval_every=args.eval_every, run_missing=not args.no_run, allow_mismatch=args.allow_mismatch,
+                        progress=not args.no_progress)
+    text = render(build, args.format)
+    from h2r_base.storage import atomic_write_text
+
+    atomic_write_text(args.results / "tables" / f"{args.table}.json", render(build, "json"))  # for the leaderboard
+    if args.out:
+        atomic_write_text(args.out, text)
+    print(text, end="")
+    return 0
+
+
+def cmd_submit(args) -> int:
+    from h2r_eval.submit import submit
+
+    print(f"added {submit(args.path, args.results)}")
+    return 0
+
+
+COMMANDS = {"run": cmd_run, "demos": cmd_demos, "table": cmd_table, "report": cmd_report, "submit": cmd_submit,
+            "envs": cmd_envs, "encoders": cmd_encoders, "policies": cmd_policies, "pretrain": cmd_pretrain}

@@ -121,6 +121,10 @@ class TrainContext:
     """Show a progress bar."""
     desc: str = "train"
     """The progress bar's label."""
+    checkpoint_every: int | None = None
+    """Every this many epochs (but the last), hand a snapshot to ``on_checkpoint`` (max over training)."""
+    on_checkpoint: Callable[[Actor, int], None] | None = None
+    """Called with an actor of the policy as it is after that epoch, and the epoch."""
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ appended. With several cameras, the per-camera embeddings are concatenated befor
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -87,13 +87,15 @@ def policy_inputs(features: np.ndarray, agent_pos: np.ndarray, window: int) -> n
 
 
 def train_bc(episodes: list[dict[str, np.ndarray]], config: BCConfig, *, seed: int, progress: bool = True,
-             desc: str = "train bc") -> tuple[BCPolicy, list[float]]:
+             desc: str = "train bc", every: int | None = None,
+             on_checkpoint: Callable[[BCPolicy, int], None] | None = None) -> tuple[BCPolicy, list[float]]:
     """Train a BC policy on cached features.
 
     Args:
         episodes: Per episode ``{"features": (T, D), "agent_pos": (T, n), "actions": (T, A)}``.
         config: Training settings.
         seed: Seeds initialisation and batch order.
+        every, on_checkpoint: ``on_checkpoint(policy in eval mode, epoch)`` every ``every`` epochs.
 
     Returns:
         The policy in eval mode and the mean loss of every epoch.
@@ -115,9 +117,15 @@ def train_bc(episodes: list[dict[str, np.ndarray]], config: BCConfig, *, seed: i
         opt.step()
         return loss.detach().item()
 
+    def checkpoint(epoch: int) -> None:
+        policy.eval()
+        on_checkpoint(policy, epoch)
+        policy.train()
+
     policy.train()
     losses = run_epochs(len(x_t), step, epochs=config.epochs, batch_size=config.batch_size, generator=gen,
-                        progress=progress, desc=desc, min_batch=2)  # BatchNorm needs two samples
+                        progress=progress, desc=desc, min_batch=2,  # BatchNorm needs two samples
+                        every=every, on_checkpoint=checkpoint if on_checkpoint is not None else None)
     policy.eval()
     return policy, losses
 
@@ -163,9 +171,15 @@ class BCActor(Actor):
 
 
 def _train(episodes: list[dict], config: BCConfig, seed: int, context: TrainContext) -> BCActor:
-    policy, losses = train_bc(episodes, config, seed=seed, progress=context.progress, desc=context.desc)
     card = {"encoder": context.encoder.describe() if context.encoder is not None else None,
             "cameras": list(context.cameras)}
+    on_checkpoint = None
+    if context.on_checkpoint is not None:
+        def on_checkpoint(policy: BCPolicy, epoch: int) -> None:
+            context.on_checkpoint(BCActor(policy, config, card=card), epoch)
+
+    policy, losses = train_bc(episodes, config, seed=seed, progress=context.progress, desc=context.desc,
+                              every=context.checkpoint_every, on_checkpoint=on_checkpoint)
     return BCActor(policy, config, losses=losses, card=card)
 
 

@@ -206,11 +206,19 @@ def train_chunked(name: str, episodes: list[dict], cfg: ChunkedConfig, seed: int
             opt.step()
             return loss.detach().item()
 
+        card = {"encoder": encoder.describe() if encoder is not None else None, "cameras": list(cameras)}
+
+        def checkpoint(epoch: int) -> None:
+            # the snapshot is evaluated while training pauses; its sampling runs under its own seeds
+            policy.eval()
+            context.on_checkpoint(ChunkedActor(name, policy, cfg, norms, card), epoch)
+            policy.train()
+
         policy.train()
         losses = run_epochs(len(data), step, epochs=cfg.epochs, batch_size=cfg.batch_size, generator=gen,
-                            progress=context.progress, desc=context.desc)
+                            progress=context.progress, desc=context.desc, every=context.checkpoint_every,
+                            on_checkpoint=checkpoint if context.on_checkpoint is not None else None)
     policy.eval()
-    card = {"encoder": encoder.describe() if encoder is not None else None, "cameras": list(cameras)}
     return ChunkedActor(name, policy, cfg, norms, card, losses=losses)
 
 

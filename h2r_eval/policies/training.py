@@ -12,12 +12,15 @@ from h2r_base.progress import progress_bar
 
 def run_epochs(n_samples: int, step: Callable[[torch.Tensor], float], *, epochs: int, batch_size: int,
                generator: torch.Generator, progress: bool = True, desc: str = "train",
-               min_batch: int = 1) -> list[float]:
+               min_batch: int = 1, every: int | None = None,
+               on_checkpoint: Callable[[int], None] | None = None) -> list[float]:
     """Shuffle ``n_samples`` with ``generator`` every epoch and call ``step(indices)`` per batch.
 
     Args:
         step: Runs one optimiser step on the samples ``indices`` and returns its loss.
         min_batch: Smaller trailing batches are skipped (BatchNorm needs two samples).
+        every, on_checkpoint: ``on_checkpoint(epoch)`` after every ``every``-th epoch but the last
+            (max-over-training evaluation); it must leave the model as it found it.
 
     Returns:
         The mean loss of every epoch.
@@ -35,6 +38,8 @@ def run_epochs(n_samples: int, step: Callable[[torch.Tensor], float], *, epochs:
             steps += 1
         losses.append(total / max(steps, 1))
         bar.set_postfix(loss=f"{losses[-1]:.4f}")
+        if every and on_checkpoint is not None and len(losses) % every == 0 and len(losses) < epochs:
+            on_checkpoint(len(losses))
     return losses
 
 

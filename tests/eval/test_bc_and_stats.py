@@ -1,4 +1,4 @@
-"""BC (FLARE fusion, training, step-by-step actor) and the Wilson interval."""
+"""BC (FLARE fusion, training, step-by-step actor) and the PushT score in the run summary."""
 
 from __future__ import annotations
 
@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from h2r_eval.policies.bc import BCActor, BCConfig, flare_fuse, policy_inputs, train_bc
-from h2r_eval.stats import wilson_interval
 
 
 def test_flare_fuse_values():
@@ -40,24 +39,11 @@ def test_bc_fits_a_linear_map_and_actor_matches_training_inputs():
     np.testing.assert_allclose(np.stack(step), batch[:10], rtol=1e-5, atol=1e-6)
 
 
-@pytest.mark.parametrize(
-    "k,n,expected",
-    [(0, 10, (0.0, 0.2775)), (5, 10, (0.2366, 0.7634)), (10, 10, (0.7225, 1.0)), (18, 25, (0.5242, 0.8572))],
-)
-def test_wilson_interval(k, n, expected):
-    lo, hi = wilson_interval(k, n)
-    assert lo == pytest.approx(expected[0], abs=1e-4) and hi == pytest.approx(expected[1], abs=1e-4)
-
-
-def test_wilson_rejects_bad_counts():
-    with pytest.raises(ValueError):
-        wilson_interval(3, 2)
-
-
 def test_pusht_score_is_the_mean_of_max_coverage():
     from h2r_eval.report import markdown_table, metric_means
 
-    run = {"config": {"encoder": "e", "policy": "bc", "preset": "smoke", "tasks": ["h2r/PushT-PushT-v0"]},
+    run = {"run_id": "e-pusht", "config": {"encoder": "e", "policy": "bc", "preset": "smoke", "train_seeds": [0],
+                                          "tasks": ["h2r/PushT-PushT-v0"]},
            "results": {"h2r/PushT-PushT-v0": {"0": {"episodes": [
                {"success": True, "max_coverage": 0.97}, {"success": False, "max_coverage": 0.41}]}}}}
     assert metric_means(run, "h2r/PushT-PushT-v0") == {"score": pytest.approx(0.69)}

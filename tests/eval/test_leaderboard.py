@@ -1,0 +1,105 @@
+"""The leaderboard: one row per configuration (lighting included), fingerprints that must agree, and the
+HTML page in real headless Chromium (opens from file://, no console errors, sorts on click)."""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+
+from h2r_base.errors import ConfigError
+from h2r_eval.pipeline import RunRequest, run
+from h2r_eval.presets import PRESETS
+from h2r_eval.report import leaderboard, write_leaderboard
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    """Two runs of one encoder: default and disturbed evaluation lighting."""
+    root = tmp_path_factory.mktemp("results")
+    for lighting in ("default", "disturbed"):
+        run(RunRequest(encoder="oracle-state", suite="cortexbench", policy="bc", preset=PRESETS["smoke"],
+                       tasks=["ButtonPress"], lighting=lighting, results_dir=root, progress=False))
+    return root
+
+
+def test_lighting_runs_are_two_rows(results):
+    board = leaderboard(results)
+    rows = [line for line in board.splitlines() if line.startswith("| oracle-state")]
+    assert len(rows) == 2 and sum("eval light disturbed" in r for r in rows) == 1
+
+
+def test_mixed_fingerprints_are_refused_unless_allowed(results, tmp_path):
+    shutil.copytree(results / "runs", tmp_path / "runs")
+    path = next(p for p in (tmp_path / "runs").glob("*.json"))
+    data = json.loads(path.read_text())
+    data["fingerprints"]["packages"]["torch"] = "0.0.1"
+    path.write_text(json.dumps(data))
+    with pytest.raises(ConfigError, match="version of torch differs"):
+        leaderboard(tmp_path)
+    board = leaderboard(tmp_path, allow_mismatch=True)
+    assert sum("‡" in line for line in board.splitlines() if line.startswith("| oracle-state")) == 2
+    assert "fingerprints differ" in board
+
+
+def _chromium():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = shutil.which("chromium")
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1400,900"):
+        options.add_argument(arg)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    return webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=options)
+
+
+def test_html_leaderboard_in_headless_chromium(results, tmp_path):
+    if not (shutil.which("chromium") and shutil.which("chromedriver")):
+        if os.environ.get("CI"):
+            pytest.fail("chromium and chromedriver must be installed in CI (.ci/run installs them)")
+        pytest.skip("needs Debian's chromium and chromium-driver (make test installs them where it can)")
+    from selenium.webdriver.common.by import By
+
+    md, page = write_leaderboard(results)
+    html = page.read_text()
+    assert "http://" not in html and "https://" not in html and "<script src" not in html, "self-contained"
+    again = copy.copy(html)
+    write_leaderboard(results)
+    assert page.read_text() == again, "the same results give the same bytes"
+    driver = _chromium()
+    try:
+        driver.get(Path(page).resolve().as_uri())
+        assert driver.title == "h2r leaderboard"
+        table = driver.find_element(By.ID, "suite-cortexbench")
+        protocol = lambda: [r.find_elements(By.TAG_NAME, "td")[3].text  # noqa: E731
+                            for r in table.find_elements(By.CSS_SELECTOR, "tbody tr")]
+        header = table.find_elements(By.TAG_NAME, "th")[3]
+        header.click()
+        first = protocol()
+        assert first == sorted(first)
+        header.click()
+        assert protocol() == sorted(first, reverse=True) and "sorted-desc" in header.get_attribute("class")
+        errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
+        assert errors == [], errors
+        shot = tmp_path / "leaderboard.png"
+        assert driver.save_screenshot(str(shot)) and shot.stat().st_size > 10_000
+    finally:
+        driver.quit()
+
+
+def test_a_result_file_of_another_stack_gets_no_new_cells(results, tmp_path):
+    shutil.copytree(results / "runs", tmp_path / "runs")
+    for path in (tmp_path / "runs").glob("*.json"):
+        data = json.loads(path.read_text())
+        data["fingerprints"]["packages"]["mujoco"] = "0.0.1"
+        data["results"] = {}
+        path.write_text(json.dumps(data))
+    request = RunRequest(encoder="oracle-state", suite="cortexbench", policy="bc", preset=PRESETS["smoke"],
+                         tasks=["ButtonPress"], results_dir=tmp_path, progress=False)
+    with pytest.raises(ConfigError, match="was made with other packages \\(mujoco\\)"):
+        run(request)
