@@ -158,6 +158,7 @@ def _add_table(sub) -> None:
     tab.add_argument("--preset", help="protocol of the cells (default: the spec's, paper)")
     tab.add_argument("--rows", type=_csv_list, help="only these rows, comma-separated (the paper's labels)")
     tab.add_argument("--policy", help="only the cells trained with this policy")
+    tab.add_argument("--groups", type=_csv_list, help="only these column groups, e.g. CortexBench,PushT")
     tab.add_argument("--stand-in", type=_stand_in, action="append", default=[], metavar="[ROW=]ENCODER",
                      help="run this encoder where a row's weights are missing (labelled stand-in everywhere)")
     tab.add_argument("--format", default="text", help="text | markdown | latex | csv | json (default: text)")

@@ -184,6 +184,7 @@ def cmd_table(args) -> int:
     if not args.table:
         raise ConfigError("name a table (h2r-eval table il_res) or pass --list")
     build = build_table(get_table_spec(args.table), preset=args.preset, rows=args.rows, policy=args.policy,
+                        groups=args.groups,
                         stand_ins=dict(args.stand_in), results_dir=args.results, select=args.select,
                         eval_every=args.eval_every, run_missing=not args.no_run, allow_mismatch=args.allow_mismatch,
                         progress=not args.no_progress)

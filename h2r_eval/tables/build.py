@@ -136,17 +136,17 @@ def plan_columns(spec: TableSpec) -> list[Column]:
     return [Column(g.name, task, env_id, env_id in gym.registry) for g in spec.groups for task, env_id in g.tasks.items()]
 
 
-def _requests(spec: TableSpec, row: Row, columns: list[Column], preset, *, policy: str | None, results_dir: Path,
-              eval_every: int | None, progress: bool):
+def _requests(spec: TableSpec, row: Row, columns: list[Column], preset, *, policy: str | None, groups: list[str] | None,
+              results_dir: Path, eval_every: int | None, progress: bool):
     """``(RunRequest, env ids)`` per suite and policy for one row's registered columns."""
     from h2r_eval.pipeline import RunRequest
 
-    groups = {g.name: g for g in spec.groups}
+    by_name, only_groups = {g.name: g for g in spec.groups}, groups
     by_key: dict[tuple[str, str], tuple[dict[str, Any], list[str]]] = {}
     for col in columns:
-        if not col.registered:
+        if not col.registered or (only_groups and col.group not in only_groups):
             continue
-        options = spec.options(row.block, groups.get(col.group), row.label)
+        options = spec.options(row.block, by_name.get(col.group), row.label)
         if policy and options.get("policy") != policy:
             continue
         if not options.get("policy"):
@@ -188,10 +188,13 @@ def collect_cell(run: dict[str, Any], env_id: str, select: str) -> Cell:
 
 
 def build_table(spec: TableSpec, *, preset: str | None = None, rows: list[str] | None = None,
-                policy: str | None = None, stand_ins: dict[str | None, str] | None = None,
+                policy: str | None = None, groups: list[str] | None = None,
+                stand_ins: dict[str | None, str] | None = None,
                 results_dir: Path = RESULTS_DIR, select: str = "final", eval_every: int = 10, run_missing: bool = True,
                 allow_mismatch: bool = False, progress: bool = True) -> TableBuild:
     """Resolve, run (unless ``run_missing=False``) and collect every cell of ``spec``.
+
+    ``rows``, ``policy`` and ``groups`` (column groups) restrict what runs; the rest is shown as it is.
 
     Raises:
         ConfigError: runs with different fingerprints, unless ``allow_mismatch`` (then marked).
@@ -202,6 +205,8 @@ def build_table(spec: TableSpec, *, preset: str | None = None, rows: list[str] |
     check_choice("select", select, SELECT)
     preset_obj = get_preset(preset or spec.preset)
     plan, columns = plan_rows(spec, rows=rows, stand_ins=stand_ins), plan_columns(spec)
+    for g in groups or ():
+        check_choice(f"column group of {spec.table}", g, list(dict.fromkeys(c.group for c in columns)))
     cells: dict[tuple[str, str | None, str], Cell] = {}
     runs: dict[str, dict[str, Any]] = {}
     for row in plan:
@@ -210,7 +215,8 @@ def build_table(spec: TableSpec, *, preset: str | None = None, rows: list[str] |
             cells[(row.label, row.block, col.env_id)] = Cell(status=status or "not run")
         if row.encoder is None:
             continue
-        for request, env_ids in _requests(spec, row, columns, preset_obj, policy=policy, results_dir=results_dir,
+        for request, env_ids in _requests(spec, row, columns, preset_obj, policy=policy, groups=groups,
+                                          results_dir=results_dir,
                                           eval_every=eval_every if select == "max" else None, progress=progress):
             record = run(request) if run_missing else Run(request).record
             runs[record.id] = record.data

@@ -27,11 +27,11 @@ ROOT = Path(__file__).resolve().parents[2]
 
 @pytest.fixture(scope="module")
 def il_res(tmp_path_factory):
-    """il_res at the smoke preset, CortexBench and PushT only, two different stand-ins (real deltas)."""
+    """il_res at the smoke preset, its CortexBench columns only, two different stand-ins (real deltas)."""
     results = tmp_path_factory.mktemp("results")
     build = build_table(get_table_spec("il_res"), preset="smoke", rows=["MAE (SSv2)", "MAE (H2R)"],
                         stand_ins={"MAE (SSv2)": "random-vit-tiny", "MAE (H2R)": "oracle-state"},
-                        results_dir=results, progress=False, policy="bc")
+                        results_dir=results, progress=False, groups=["CortexBench"])
     return build, results
 
 
@@ -47,7 +47,7 @@ def test_il_res_layout_with_the_papers_numbers_and_paired_deltas(il_res):
     rows = {r.label: r for r in build.rows}
     cell = build.cell(rows["MAE (H2R)"], next(c for c in build.columns if c.task == "ButtonPress"))
     assert len(cell.episodes) == 2 and {e["seed"] for e in cell.episodes} == {100000, 100001}
-    # DP's PushT group was filtered out by --policy bc: no cell ran there
+    # only CortexBench ran: the other groups' cells are kept, "not run"
     pusht = build.cell(rows["MAE (H2R)"], next(c for c in build.columns if c.task == "PushT"))
     assert pusht.episodes == [] and pusht.status == "not run"
     assert "checkpoint rule: final checkpoint" in text and "exact McNemar" in text
@@ -69,7 +69,8 @@ def test_every_format(il_res):
 
 def test_no_run_shows_what_results_hold_and_refuses_mixed_fingerprints(il_res, tmp_path):
     build, results = il_res
-    again = build_table(get_table_spec("il_res"), preset="smoke", rows=["MAE (SSv2)", "MAE (H2R)"], policy="bc",
+    again = build_table(get_table_spec("il_res"), preset="smoke", rows=["MAE (SSv2)", "MAE (H2R)"],
+                        groups=["CortexBench"],
                         stand_ins={"MAE (SSv2)": "random-vit-tiny", "MAE (H2R)": "oracle-state"},
                         results_dir=results, run_missing=False, progress=False)
     assert render(again, "json") == render(build, "json")
@@ -80,7 +81,8 @@ def test_no_run_shows_what_results_hold_and_refuses_mixed_fingerprints(il_res, t
         if i == 0:
             data["fingerprints"]["assets"] = {k: "0" * 64 for k in data["fingerprints"]["assets"]}
         (mixed / "runs" / p.name).write_text(json.dumps(data))
-    kwargs = dict(preset="smoke", rows=["MAE (SSv2)", "MAE (H2R)"], policy="bc", run_missing=False, progress=False,
+    kwargs = dict(preset="smoke", rows=["MAE (SSv2)", "MAE (H2R)"], groups=["CortexBench"], run_missing=False,
+                  progress=False,
                   stand_ins={"MAE (SSv2)": "random-vit-tiny", "MAE (H2R)": "oracle-state"}, results_dir=mixed)
     with pytest.raises(ConfigError, match="asset hash of h2r/CortexBench-.* differs"):
         build_table(get_table_spec("il_res"), **kwargs)

@@ -30,7 +30,10 @@ def test_specs_are_discovered_one_file_per_table():
 def test_every_spec_names_a_preset_and_registered_policies(table):
     spec = get_table_spec(table)
     assert spec.preset in PRESETS
-    assert spec.unsupported or {g.policy for g in spec.groups} <= set(policy_names())
+    groups = spec.groups or [None]
+    policies = {spec.options(block, g, row).get("policy") for block in (list(spec.blocks) or [None]) for g in groups
+                for row in paper_rows(table)}
+    assert spec.unsupported or policies <= set(policy_names()), policies
     assert all(env_id.startswith("h2r/") for env_id in spec.env_ids())
 
 
