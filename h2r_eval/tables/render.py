@@ -37,7 +37,10 @@ def _value(v: Value, unit: str, *, interval: bool = True) -> str:
 
 
 def _status_word(status: str) -> str:
-    return status.split(":")[0].split(" ")[0] if status else ""
+    """``needs``, ``missing``, ``unsupported`` or ``not run``: the reason goes to the footer."""
+    if status.startswith("needs "):
+        return "needs"
+    return status.split(":")[0]
 
 
 def row_label(view: RowView) -> str:

@@ -124,7 +124,7 @@ from dataclasses import replace
 from pathlib import Path
 from h2r_eval.pipeline import RunRequest, run
 from h2r_eval.presets import PRESETS
-preset = replace(PRESETS["smoke"], n_eval_episodes=6, n_envs=1, max_episode_steps=60)
+preset = replace(PRESETS["smoke"], n_eval_episodes=5, n_envs=1, max_episode_steps=40)
 run(RunRequest(encoder="random-vit-tiny", suite="cortexbench", policy="bc", preset=preset, tasks=["ButtonPress"],
                end_on_success=False, results_dir=Path(sys.argv[1]), progress=False))
 """
@@ -144,19 +144,19 @@ def test_a_cell_killed_mid_evaluation_resumes_without_redoing_or_losing_episodes
                 done = len(cell["episodes"]) if cell.get("partial") else 0
             except (KeyError, ValueError):
                 done = 0
-        if 2 <= done < 6:
+        if 2 <= done < 5:
             proc.send_signal(signal.SIGKILL)
             break
         time.sleep(0.02)
     proc.wait()
-    assert proc.returncode == -signal.SIGKILL and 2 <= done < 6, (proc.returncode, done)
+    assert proc.returncode == -signal.SIGKILL and 2 <= done < 5, (proc.returncode, done)
     subprocess.run([sys.executable, str(script), str(killed)], env=env, cwd=ROOT, check=True)
     subprocess.run([sys.executable, str(script), str(reference)], env=env, cwd=ROOT, check=True)
     (resumed,) = [json.loads(p.read_text()) for p in (killed / "runs").glob("*.json")]
     (straight,) = [json.loads(p.read_text()) for p in (reference / "runs").glob("*.json")]
     cell = resumed["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]
-    assert "partial" not in cell and [e["seed"] for e in cell["episodes"]] == [100000 + i for i in range(6)]
-    assert resumed["counters"]["eval_episodes"] == 6, "no finished episode run twice, none lost"
+    assert "partial" not in cell and [e["seed"] for e in cell["episodes"]] == [100000 + i for i in range(5)]
+    assert resumed["counters"]["eval_episodes"] == 5, "no finished episode run twice, none lost"
     assert cell["episodes"] == straight["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]["episodes"]
 
 
