@@ -99,6 +99,9 @@ def chart_svg(table: dict[str, Any]) -> str:
                    [max(0.0, (mine[t]["high"] or v) - v) if mine.get(t) and mine[t]["value"] is not None else 0.0
                     for t, v in zip(tasks, vals)]]
             label = f"{key[0]} · {key[1]}" if key[0] else key[1]
+            stand_in = next((c["stand_in"] for c in mine.values() if c.get("stand_in")), None)
+            if stand_in:
+                label += f" [stand-in: {stand_in}]"
             ax.bar(xs, vals, width, yerr=err, capsize=2, label=label)
             paper = [mine[t]["paper"] if mine.get(t) else None for t in tasks]
             ax.scatter([x for x, p in zip(xs, paper) if p is not None], [p for p in paper if p is not None],

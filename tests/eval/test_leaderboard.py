@@ -103,3 +103,15 @@ def test_a_result_file_of_another_stack_gets_no_new_cells(results, tmp_path):
                          tasks=["ButtonPress"], results_dir=tmp_path, progress=False)
     with pytest.raises(ConfigError, match="was made with other packages \\(mujoco\\)"):
         run(request)
+
+
+def test_paper_table_chart_labels_stand_ins_and_is_byte_stable():
+    from h2r_eval.leaderboard_html import chart_svg
+
+    cell = {"kind": "row", "block": None, "row": "MAE (SSv2)", "stand_in": "random-vit-tiny", "task": "Lift",
+            "value": 50.0, "low": 30.0, "high": 70.0, "paper": 94.5}
+    table = {"table": "il_res", "cells": [cell, {**cell, "row": "MAE (H2R)", "stand_in": None, "value": 75.0}]}
+    svg = chart_svg(table)
+    assert "MAE (SSv2) [stand-in: random-vit-tiny]" in svg and "MAE (H2R)" in svg
+    assert "MAE (H2R) [stand-in" not in svg
+    assert chart_svg(table) == svg
