@@ -15,7 +15,11 @@ returning pixels against a robosuite env made with robosuite's defaults for came
 (``use_camera_obs=True``, its offscreen renderer with the model's multisampling and shadows), same
 actions, steps interleaved. Target: ours >= 2.5x faster.
 
-    python bench/render.py [--suite cortexbench|robomimic] [--size 224] [--frames 200]
+RLBench re-makes (per env step with 3 cameras, front + left_shoulder + wrist at 128x128, delta
+actions): our env against the same robosuite scene (our objects and cameras) with robosuite's camera
+observations on, same actions, interleaved. Target: ours >= 2.5x faster.
+
+    python bench/render.py [--suite cortexbench|robomimic|rlbench] [--size 224] [--frames 200]
 """
 
 from __future__ import annotations
@@ -27,7 +31,6 @@ import subprocess
 import sys
 
 import numpy as np
-
 from common import fmt, interleaved_ms
 
 
@@ -74,7 +77,11 @@ def measure_robomimic(env_id: str, frames: int, repeats: int) -> dict:
     import gymnasium as gym
 
     import h2r_envs
-    from h2r_envs.robomimic.robosuite_setup import ROBOSUITE_KWARGS, make_robosuite, seeded_global_numpy
+    from h2r_envs.robomimic.robosuite_setup import (
+        ROBOSUITE_KWARGS,
+        make_robosuite,
+        seeded_global_numpy,
+    )
 
     spec = h2r_envs.get_spec(env_id)
     ours = gym.make(env_id, cameras=("agentview", "robot0_eye_in_hand"), image_size=84)
@@ -110,6 +117,51 @@ def measure_robomimic(env_id: str, frames: int, repeats: int) -> dict:
     return {"ours": ours_ms, "peer": peer_ms}
 
 
+def measure_rlbench(env_id: str, frames: int, repeats: int) -> dict:
+    import gymnasium as gym
+
+    import h2r_envs
+    from h2r_envs.rlbench.scene import MUJOCO_CAMERA, scene_class
+    from h2r_envs.robomimic.robosuite_setup import (
+        controller_config,
+        seeded_global_numpy,
+    )
+
+    spec = h2r_envs.get_spec(env_id)
+    cams = ("front", "left_shoulder", "wrist")
+    ours = gym.make(env_id, action_mode="delta", cameras=cams, image_size=128)
+    ours.reset(seed=0)
+    with seeded_global_numpy(0):
+        peer = scene_class()(spec.params, spec.task, robots="Panda", controller_configs=controller_config(),
+                             control_freq=20, ignore_done=True, horizon=10**6, has_renderer=False,
+                             has_offscreen_renderer=True, use_camera_obs=True, hard_reset=True,
+                             camera_names=[MUJOCO_CAMERA[c] for c in cams], camera_heights=128, camera_widths=128)
+        peer.reset()
+    peer.place(*ours.unwrapped.robosuite_env.object_pose)
+    peer.sim.forward()
+    rng = np.random.default_rng(0)
+    actions, last = {}, {}
+
+    def between():
+        actions["a"] = rng.uniform(-0.3, 0.3, 7).astype(np.float32)
+
+    def step_ours():
+        last["ours"] = ours.step(actions["a"])[0]["pixels"]
+
+    gl = peer.sim._render_context_offscreen.gl_ctx
+
+    def step_peer():
+        gl.make_current()  # see measure_robomimic
+        last["peer"] = peer.step(actions["a"].astype(np.float64))[0]
+
+    ours_ms, peer_ms, _ = interleaved_ms(step_ours, step_peer, frames=frames, repeats=repeats, between=between)
+    assert all(v.mean() > 10 for v in last["ours"].values()), "our renderer returned a blank frame"
+    assert last["peer"]["front_image"].mean() > 10, "robosuite returned a blank frame"
+    ours.close()
+    peer.close()
+    return {"ours": ours_ms, "peer": peer_ms}
+
+
 def _run_suite(suite: str, args) -> list[float]:
     import h2r_envs
 
@@ -131,18 +183,22 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=224)
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--suite", choices=("cortexbench", "robomimic"), help="one suite only (default: both)")
+    ap.add_argument("--suite", choices=("cortexbench", "robomimic", "rlbench"), help="one suite only (default: all)")
     ap.add_argument("--task", help=argparse.SUPPRESS)  # one task in this process (used by the driver)
     args = ap.parse_args()
     if args.task:
         if args.task.startswith("h2r/Robomimic"):
             print(json.dumps(measure_robomimic(args.task, min(args.frames, 100), args.repeats)))
+        elif args.task.startswith("h2r/RLBench"):
+            print(json.dumps(measure_rlbench(args.task, min(args.frames, 100), args.repeats)))
         else:
             print(json.dumps(measure(args.task, args.size, args.frames, args.repeats)))
         return
     tables = {
         "cortexbench": (f"ms per {args.size}x{args.size} frame, corner2", "MetaWorld default", args.frames, 5.0),
         "robomimic": ("ms per env step with 2 cameras at 84x84", "robosuite default", min(args.frames, 100), 2.5),
+        "rlbench": ("ms per env step with 3 cameras at 128x128 (delta actions)", "robosuite cameras",
+                    min(args.frames, 100), 2.5),
     }
     for suite in [args.suite] if args.suite else list(tables):
         title, peer, frames, target = tables[suite]

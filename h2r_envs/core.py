@@ -61,6 +61,21 @@ def env_option_names(spec: TaskSpec) -> list[str]:
     return sorted(names - {"self", "spec", "task"})
 
 
+def env_option_defaults(spec: TaskSpec) -> dict[str, Any]:
+    """The default value of every keyword option of ``spec``'s env that has one (the subclass's win)."""
+    import inspect
+
+    from h2r_base.plugins import resolve
+
+    out: dict[str, Any] = {}
+    for cls in reversed(resolve(spec.entry_point).__mro__):
+        if "__init__" in vars(cls) and cls is not gym.Env and issubclass(cls, gym.Env):
+            for p in inspect.signature(cls.__init__).parameters.values():
+                if p.default is not p.empty:
+                    out[p.name] = p.default
+    return out
+
+
 def check_env_options(spec: TaskSpec, options: dict[str, Any]) -> None:
     """Raise :class:`UnknownNameError` for an option ``spec``'s env does not take."""
     valid = env_option_names(spec)

@@ -11,13 +11,13 @@ from h2r_base.progress import progress_bar
 from h2r_envs import experts
 
 
-def measure_expert(env_id: str, episodes: int = 20, *, progress: bool = True) -> dict:
-    """Run the task's expert on seeds ``0 .. episodes-1`` in state mode (no rendering).
+def measure_expert(env_id: str, episodes: int = 20, *, progress: bool = True, env_options: dict | None = None) -> dict:
+    """Run the task's expert on seeds ``0 .. episodes-1`` in state mode (no rendering), with ``env_options``.
 
     Returns:
         ``{"successes", "episodes", "rate", "mean_length", "ms_per_step", "s_per_episode"}``.
     """
-    env = gym.make(env_id, obs_mode="state")
+    env = gym.make(env_id, obs_mode="state", **(env_options or {}))
     expert = experts.make(env_id)
     lengths, wins, t0 = [], 0, time.perf_counter()
     try:

@@ -18,7 +18,7 @@ import numpy as np
 
 from h2r_base.errors import ConfigError, UnknownNameError
 from h2r_base.storage import h2r_home
-from h2r_envs.core import check_choice, check_env_options
+from h2r_envs.core import check_choice, check_env_options, env_option_defaults
 from h2r_envs.lighting import LIGHTING_MODES
 from h2r_envs.specs import TaskSpec, suite_specs
 from h2r_eval.data import DemoSet, DemoStore
@@ -87,6 +87,10 @@ class RunRequest:
                 check_choice(f"camera of {spec.env_id}", cam, spec.cameras)
             check_env_options(spec, self.env_options)
             self.policy_config(spec)
+        # an option set to the env's own default is no option: the run is the default run (same results file)
+        defaults = [env_option_defaults(s) for s in specs]
+        self.env_options = {k: v for k, v in self.env_options.items()
+                            if any(d.get(k, _NO_DEFAULT) != v for d in defaults)}
         sizes = {self.preset.for_task(s).encoder_input_size for s in specs}
         if len(sizes) > 1:
             raise ConfigError(f"the tasks of one run must share the encoder input size, got {sorted(sizes, key=str)}; "
@@ -94,6 +98,9 @@ class RunRequest:
         seeds = self.seeds()
         if not seeds or any(s < 0 for s in seeds):
             raise ConfigError(f"training seeds must be non-negative integers, got {list(seeds)}")
+
+
+_NO_DEFAULT = object()
 
 
 @dataclass

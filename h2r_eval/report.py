@@ -46,6 +46,11 @@ def metric_means(run: dict[str, Any], env_id: str) -> dict[str, float]:
     return out
 
 
+#: How an env option reads in the protocol column (RLBench's demo densities).
+DEMO_WORDS = {("action_mode", "delta"): "dense demos (delta actions)",
+              ("action_mode", "keyframe"): "sparse demos (keyframes)"}
+
+
 def protocol(run: dict[str, Any]) -> str:
     """What a run's protocol changes from the defaults, in a few words (``""`` for none)."""
     from h2r_eval.policies import get_policy
@@ -55,7 +60,8 @@ def protocol(run: dict[str, Any]) -> str:
         parts.append(f"eval light {cfg['lighting']}")
     if cfg.get("demo_lighting", "default") != "default":
         parts.append(f"demo light {cfg['demo_lighting']}")
-    parts += [f"{k}={v}" for k, v in sorted(cfg.get("env_options", {}).items())]
+    for k, v in sorted(cfg.get("env_options", {}).items()):
+        parts.append(DEMO_WORDS.get((k, v), f"{k}={v}"))
     defaults = get_policy(cfg["policy"]).config().as_dict()
     changed = {k: v for s in cfg.get("policy_settings", {}).values() for k, v in s.items()
                if k in ("mode", "inputs", "temporal_ensemble") and v != defaults.get(k)}

@@ -18,32 +18,12 @@ from typing import Any
 import numpy as np
 
 from h2r_envs.experts.base import Expert
+from h2r_envs.osc import pose_action
+from h2r_envs.osc import rz as _rz
+from h2r_envs.osc import wrap as _wrap
+from h2r_envs.osc import yaw as _yaw
 
 OPEN, CLOSED = -1.0, 1.0
-
-
-def _rotvec(r: np.ndarray) -> np.ndarray:
-    """Axis-angle vector of a rotation matrix."""
-    cos = np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0)
-    angle = math.acos(cos)
-    if angle < 1e-6:
-        return np.zeros(3)
-    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / (2.0 * math.sin(angle))
-    return axis * angle
-
-
-def _rz(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _yaw(r: np.ndarray) -> float:
-    return math.atan2(r[1, 0], r[0, 0])
-
-
-def _wrap(a: float, period: float) -> float:
-    """``a`` wrapped into ``[-period/2, period/2)``."""
-    return (a + period / 2.0) % period - period / 2.0
 
 
 class RobomimicExpert(Expert):
@@ -76,10 +56,7 @@ class RobomimicExpert(Expert):
 
     # --- control ------------------------------------------------------------------------------
     def _action(self, target: np.ndarray, rot: np.ndarray, grip: float) -> tuple[np.ndarray, float, float]:
-        err = target - self._eef_pos()
-        rot_err = _rotvec(rot @ self._eef_rot().T)
-        a = np.concatenate([np.clip(err / 0.02, -1, 1), np.clip(rot_err / 0.2, -1, 1), [grip]])
-        return a.astype(np.float32), float(np.linalg.norm(err)), float(np.linalg.norm(rot_err))
+        return pose_action(target, rot, grip, self._eef_pos(), self._eef_rot())
 
     def _advance(self, done: bool, min_steps: int = 0, max_steps: int = 150) -> None:
         self._count += 1

@@ -95,6 +95,9 @@ def _add_run(sub) -> None:
                      help="lighting of the recorded demos (randomized: training-time light augmentation)")
     run.add_argument("--env-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
                      help="an env constructor option for demos and evaluation, e.g. --env-option action_mode=delta")
+    run.add_argument("--demo-density", choices=("sparse", "dense"),
+                     help="RLBench: train on sparse keyframe demos and act in keyframes (sparse, the default) or on "
+                          "every control step (dense); the same as --env-option action_mode=keyframe|delta")
     run.add_argument("--eval-every", type=_positive, metavar="EPOCHS",
                      help="also evaluate every EPOCHS epochs (for max-over-training; the final checkpoint is the default)")
     run.add_argument("--no-end-on-success", action="store_true", help="run episodes to the step limit")
@@ -187,6 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     envs.add_argument("--suite", help="only this suite")
     envs.add_argument("--tag", help="only tasks with this tag (e.g. metaworld, robosuite)")
     envs.add_argument("--episodes", type=_positive, default=20, help="expert episodes per task (default 20)")
+    envs.add_argument("--env-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
+                      help="an env constructor option for the expert runs, e.g. action_mode=delta (rlbench)")
     envs.add_argument("--no-progress", action="store_true")
     sub.add_parser("encoders", help="list registered encoders and whether their weights are present")
     sub.add_parser("policies", help="list registered policies and their settings (defaults)")

@@ -19,17 +19,32 @@ def policy_options(args) -> dict:
     return options
 
 
+#: ``--demo-density``: the ``action_mode`` env option of suites with both (sparse = RLBench's keyframes).
+DEMO_DENSITY = {"sparse": "keyframe", "dense": "delta"}
+
+
 def cmd_run(args) -> int:
     from h2r_eval.pipeline import RunRequest, run
     from h2r_eval.presets import get_preset
     from h2r_eval.report import markdown_table, write_leaderboard
 
     preset = get_preset(args.preset)
+    env_options = dict(args.env_option)
+    if args.demo_density:
+        from h2r_envs.core import env_option_names
+        from h2r_envs.specs import suite_specs
+
+        if "action_mode" in env_options:
+            raise ConfigError("give --demo-density or --env-option action_mode=..., not both")
+        if not all("action_mode" in env_option_names(s) for s in suite_specs(args.suite, _split_tasks(args.tasks))):
+            raise ConfigError(f"--demo-density applies to suites with keyframe and dense demos (rlbench), "
+                              f"not {args.suite}")
+        env_options["action_mode"] = DEMO_DENSITY[args.demo_density]
     requests = [
         RunRequest(encoder=e, suite=args.suite, policy=args.policy, preset=preset, tasks=_split_tasks(args.tasks),
                    train_seeds=tuple(args.seeds) if args.seeds else None,
                    cameras=tuple(args.cameras) if args.cameras else None, lighting=args.lighting,
-                   demo_lighting=args.demo_lighting, env_options=dict(args.env_option),
+                   demo_lighting=args.demo_lighting, env_options=env_options,
                    end_on_success=not args.no_end_on_success, checkpoint=args.checkpoint,
                    policy_options=policy_options(args), eval_every=args.eval_every, save_policies=args.save_policies,
                    results_dir=args.results, progress=not args.no_progress)
@@ -107,9 +122,16 @@ def cmd_envs(args) -> int:
     if args.tag:
         check_choice("tag", args.tag, tags())
         specs = [s for s in specs if args.tag in s.tags]
-    print(f"{'id':34s} {'cameras (default first)':44s} expert success (seeds 0..{args.episodes - 1})")
+    options = dict(args.env_option)
+    if options:
+        from h2r_envs.core import check_env_options
+
+        for spec in specs:
+            check_env_options(spec, options)
+    shown = "".join(f" {k}={v}" for k, v in options.items())
+    print(f"{'id':34s} {'cameras (default first)':44s} expert success (seeds 0..{args.episodes - 1}){shown}")
     for spec in specs:
-        stats = measure_expert(spec.env_id, args.episodes, progress=not args.no_progress)
+        stats = measure_expert(spec.env_id, args.episodes, progress=not args.no_progress, env_options=options)
         cams = list(spec.default_cameras) + [c for c in spec.cameras if c not in spec.default_cameras]
         print(f"{spec.env_id:34s} {','.join(cams):44s} {stats['successes']}/{stats['episodes']} "
               f"({100 * stats['rate']:.0f}%), mean length {stats['mean_length']:.0f}, {stats['ms_per_step']:.2f} ms/step, "

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -10,14 +11,14 @@ import pytest
 from tests.conftest import h2r_ids
 
 SCRIPT = r"""
-import hashlib, sys
+import hashlib, json, sys
 import numpy as np, gymnasium as gym, h2r_envs
-env_id, seed = sys.argv[1], int(sys.argv[2])
-env = gym.make(env_id, image_size=64)
+env_id, seed, options, steps = sys.argv[1], int(sys.argv[2]), json.loads(sys.argv[3]), int(sys.argv[4])
+env = gym.make(env_id, image_size=64, **options)
 obs, _ = env.reset(seed=seed)
 rng = np.random.default_rng(1234)   # the action sequence is the same for every seed
 h = hashlib.sha256()
-for _ in range(50):
+for _ in range(steps):
     for cam in sorted(obs["pixels"]):
         h.update(obs["pixels"][cam].tobytes())
     h.update(obs["agent_pos"].tobytes())
@@ -27,13 +28,20 @@ print(h.hexdigest())
 """
 
 
-def _digest(env_id: str, seed: int) -> str:
-    out = subprocess.run([sys.executable, "-c", SCRIPT, env_id, str(seed)], capture_output=True, text=True, check=True)
+def _digest(env_id: str, seed: int, options: dict) -> str:
+    # a keyframe action runs up to 100 control steps: 8 of them are as much simulation as 50 steps elsewhere
+    steps = 8 if "/RLBench-" in env_id and options.get("action_mode", "keyframe") == "keyframe" else 50
+    out = subprocess.run([sys.executable, "-c", SCRIPT, env_id, str(seed), json.dumps(options), str(steps)],
+                         capture_output=True, text=True, check=True)
     return out.stdout.strip().splitlines()[-1]
 
 
-@pytest.mark.parametrize("env_id", h2r_ids())
-def test_two_processes_same_pixels(env_id):
-    first, second = _digest(env_id, 7), _digest(env_id, 7)
+#: Every id with its defaults, plus the other action mode of the suites that have two.
+CASES = [(i, {}) for i in h2r_ids()] + [(i, {"action_mode": "delta"}) for i in h2r_ids() if "/RLBench-" in i]
+
+
+@pytest.mark.parametrize(("env_id", "options"), CASES, ids=[i + "".join(f"-{v}" for v in o.values()) for i, o in CASES])
+def test_two_processes_same_pixels(env_id, options):
+    first, second = _digest(env_id, 7, options), _digest(env_id, 7, options)
     assert first == second
-    assert _digest(env_id, 8) != first, "a different seed must give a different episode"
+    assert _digest(env_id, 8, options) != first, "a different seed must give a different episode"

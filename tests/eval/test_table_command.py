@@ -167,7 +167,8 @@ def test_every_table_runs_with_a_stand_in(table, tmp_path_factory, capsys):
     assert main(["table", table, "--preset", "smoke", "--stand-in", "random-vit-tiny", "--results", str(results),
                  "--no-progress"]) == 0
     out = capsys.readouterr().out
-    assert table in out and "stand-in" in out
+    # a table none of whose cells can run here (UVA) prints the paper's numbers and why, with no stand-in
+    assert table in out and ("stand-in" in out or "unsupported here" in out)
 
 
 def test_select_max_uses_the_checkpoints_evaluated_during_training(tmp_path):

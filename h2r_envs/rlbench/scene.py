@@ -1,0 +1,112 @@
+"""The robosuite side of the RLBench re-makes: a Panda at a table, one hinged object, RLBench's cameras.
+
+:class:`HingeScene` is a robosuite ``ManipulationEnv``. The object is one of our MJCF files loaded as
+a robosuite ``MujocoXMLObject`` with no joint of its own (a fixed base with a hinge inside); its
+pose is set per reset in the model (``body_pos`` / ``body_quat``, as robosuite's Door does), and the
+hinge starts at its upper limit -- open -- as in RLBench, where the episode's start is the open state.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+
+import numpy as np
+
+from h2r_envs.rlbench.tasks import HingedTask
+
+#: RLBench's four fixed cameras, as (position, look-at point) relative to the table's top centre (m).
+#: ``wrist`` is the Panda's own eye-in-hand camera.
+FIXED_CAMERAS = {
+    "front": ((0.62, 0.0, 0.45), (-0.12, 0.0, 0.12)),
+    "left_shoulder": ((-0.45, 0.45, 0.65), (0.0, -0.02, 0.05)),
+    "right_shoulder": ((-0.45, -0.45, 0.65), (0.0, 0.02, 0.05)),
+    "overhead": ((0.2, 0.0, 0.95), (-0.1, 0.0, 0.0)),
+}
+MUJOCO_CAMERA = {"wrist": "robot0_eye_in_hand", **{name: name for name in FIXED_CAMERAS}}
+TABLE_OFFSET = np.array([0.0, 0.0, 0.8])
+TABLE_SIZE = (0.8, 1.0, 0.05)
+
+
+def look_at_quat(pos: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """MuJoCo camera quaternion (w, x, y, z) for a camera at ``pos`` looking at ``target``, upright."""
+    import mujoco
+
+    z = np.asarray(pos, float) - np.asarray(target, float)
+    z /= np.linalg.norm(z)
+    x = np.cross([0.0, 0.0, 1.0], z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.stack([x, y, z], axis=1).ravel())
+    return quat
+
+
+def asset_path(name: str) -> str:
+    """File path of one of our MJCF models."""
+    return str(resources.files("h2r_envs") / "assets" / "rlbench" / name)
+
+
+def scene_class():
+    """The robosuite env class (built on first use so that importing this module stays light)."""
+    from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
+    from robosuite.models.arenas import TableArena
+    from robosuite.models.objects import MujocoXMLObject
+    from robosuite.models.tasks import ManipulationTask
+
+    class HingeScene(ManipulationEnv):
+        """A Panda, a table and one hinged object; see the module docstring."""
+
+        def __init__(self, task: HingedTask, name: str, **kwargs):
+            self.task, self.object_name = task, name
+            self.table_offset = TABLE_OFFSET
+            self.object_pose = (np.array([*task.center, 0.0]) + TABLE_OFFSET, 0.0)
+            super().__init__(base_types="default", **kwargs)
+
+        def _load_model(self):
+            super()._load_model()
+            robot = self.robots[0].robot_model
+            robot.set_base_xpos(robot.base_xpos_offset["table"](TABLE_SIZE[0]))
+            arena = TableArena(table_full_size=TABLE_SIZE, table_friction=(1.0, 5e-3, 1e-4),
+                               table_offset=TABLE_OFFSET)
+            arena.set_origin([0, 0, 0])
+            for cam, (pos, target) in FIXED_CAMERAS.items():
+                pos, target = TABLE_OFFSET + pos, TABLE_OFFSET + target
+                arena.set_camera(cam, pos, look_at_quat(pos, target), camera_attribs={"fovy": "45"})
+            self.hinged = MujocoXMLObject(asset_path(self.task.asset), name=self.object_name, joints=None,
+                                          obj_type="all", duplicate_collision_geoms=True)
+            self.model = ManipulationTask(mujoco_arena=arena, mujoco_robots=[robot], mujoco_objects=[self.hinged])
+
+        def _setup_references(self):
+            super()._setup_references()
+            model = self.sim.model
+            self.object_body_id = model.body_name2id(self.hinged.root_body)
+            self.hinge_joint = f"{self.object_name}_hinge"
+            self.hinge_qpos = model.get_joint_qpos_addr(self.hinge_joint)
+            self.hinge_qvel = model.get_joint_qvel_addr(self.hinge_joint)
+            self.hinge_open = float(model.jnt_range[model.joint_name2id(self.hinge_joint)][1])
+            self.tab_site = model.site_name2id(f"{self.object_name}_tab")
+            part_body = model.body_name2id(f"{self.object_name}_{self.task.part_body}")
+            self.part_geoms = [model.geom_id2name(i) for i in range(model.ngeom) if model.geom_bodyid[i] == part_body]
+
+        def place(self, pos: np.ndarray, yaw: float) -> None:
+            """Put the object's base at ``pos`` (world) turned by ``yaw``, the hinge open (call before forward)."""
+            self.object_pose = (np.asarray(pos, float), float(yaw))
+            self.sim.model.body_pos[self.object_body_id] = pos
+            self.sim.model.body_quat[self.object_body_id] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+            self.sim.data.qpos[self.hinge_qpos] = self.hinge_open
+            self.sim.data.qvel[self.hinge_qvel] = 0.0
+
+        def hinge_angle(self) -> float:
+            return float(self.sim.data.qpos[self.hinge_qpos])
+
+        def part_touched(self) -> bool:
+            """Any gripper geom touches the moving part."""
+            return bool(self.check_contact(self.robots[0].gripper["right"], self.part_geoms))
+
+        def reward(self, action=None):
+            return float(self._check_success())
+
+        def _check_success(self):
+            return self.hinge_open - self.hinge_angle() > self.task.success_delta
+
+    return HingeScene
