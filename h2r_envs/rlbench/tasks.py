@@ -75,11 +75,11 @@ def _declare(task: str, instruction: str, sim: HingedTask) -> TaskSpec:
 
 
 CLOSE_BOX = _declare("CloseBox", "close box", HingedTask(
-    "box.xml", "lid", "lid", success_delta=2.6, center=(-0.08, 0.0), xy_range=(0.04, 0.08), yaw_range=math.pi / 8,
+    "box.xml", "lid", "lid", success_delta=2.6, center=(-0.08, 0.0), xy_range=(0.05, 0.15), yaw_range=math.pi / 8,
     tab_radius=0.13))
 CLOSE_LAPTOP_LID = _declare("CloseLaptopLid", "close laptop lid", HingedTask(
-    "laptop.xml", "screen", "screen", success_delta=1.79, center=(-0.08, 0.0), xy_range=(0.04, 0.08), yaw_range=math.pi / 8,
+    "laptop.xml", "screen", "screen", success_delta=1.79, center=(-0.08, 0.0), xy_range=(0.05, 0.15), yaw_range=math.pi / 8,
     tab_radius=0.14))
 TOILET_SEAT_DOWN = _declare("ToiletSeatDown", "toilet seat down", HingedTask(
-    "toilet.xml", "seat", "seat", success_delta=1.7, center=(-0.1, 0.0), xy_range=(0.04, 0.08), yaw_range=math.pi / 8,
+    "toilet.xml", "seat", "seat", success_delta=1.7, center=(-0.1, 0.0), xy_range=(0.05, 0.15), yaw_range=math.pi / 8,
     tab_radius=0.19))

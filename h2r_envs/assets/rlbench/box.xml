@@ -18,7 +18,7 @@
         <geom name="wall_left" type="box" size="0.062 0.004 0.04" pos="0 0.086 0.04" material="box_wall" group="0"/>
         <geom name="wall_right" type="box" size="0.062 0.004 0.04" pos="0 -0.086 0.04" material="box_wall" group="0"/>
         <body name="lid" pos="0.07 0 0.085">
-          <joint name="hinge" type="hinge" axis="0 1 0" range="0 2.75" limited="true" damping="0.02" armature="0.001"/>
+          <joint name="hinge" type="hinge" axis="0 1 0" range="0 2.75" limited="true" damping="0.02" frictionloss="0.05" armature="0.001"/>
           <geom name="lid_plate" type="box" size="0.07 0.09 0.005" pos="-0.07 0 0" material="box_lid" group="0"/>
           <geom name="lid_knob" type="box" size="0.008 0.02 0.006" pos="-0.125 0 0.011" material="box_handle" group="0"/>
           <!-- the tab an end-effector pushes: a short bar standing out of the lid's left side -->

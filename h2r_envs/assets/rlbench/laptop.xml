@@ -15,7 +15,7 @@
         <geom name="base" type="box" size="0.08 0.11 0.008" pos="0 0 0.008" material="laptop_body" group="0"/>
         <geom name="keyboard" type="box" size="0.045 0.09 0.0005" pos="-0.005 0 0.0165" material="laptop_keys" group="0"/>
         <body name="screen" pos="0.08 0 0.02">
-          <joint name="hinge" type="hinge" axis="0 1 0" range="0 1.92" limited="true" damping="0.02" armature="0.001"/>
+          <joint name="hinge" type="hinge" axis="0 1 0" range="0 1.92" limited="true" damping="0.02" frictionloss="0.3" armature="0.001"/>
           <geom name="lid_plate" type="box" size="0.075 0.11 0.004" pos="-0.075 0 0" material="laptop_body" group="0"/>
           <geom name="display" type="box" size="0.066 0.1 0.0005" pos="-0.077 0 -0.0045" material="laptop_screen" group="0"/>
           <geom name="lid_tab" friction="0.3 0.005 0.0001" type="cylinder" size="0.007 0.022" pos="-0.14 0.132 0" quat="0.7071068 0.7071068 0 0" material="laptop_keys" group="0"/>

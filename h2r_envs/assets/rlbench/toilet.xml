@@ -17,7 +17,7 @@
         <geom name="cistern" type="box" size="0.035 0.1 0.11" pos="0.215 0 0.17" material="porcelain" group="0"/>
         <geom name="cistern_lid" type="box" size="0.04 0.105 0.006" pos="0.215 0 0.286" material="porcelain" group="0"/>
         <body name="seat" pos="0.11 0 0.166">
-          <joint name="hinge" type="hinge" axis="0 1 0" range="0 1.85" limited="true" damping="0.03" armature="0.001"/>
+          <joint name="hinge" type="hinge" axis="0 1 0" range="0 1.85" limited="true" damping="0.03" frictionloss="0.6" armature="0.001"/>
           <geom name="lid_plate" type="box" size="0.1 0.095 0.006" pos="-0.1 0 0" material="seat" group="0"/>
           <geom name="hinge_bar" type="cylinder" size="0.008 0.05" pos="0 0 0" quat="0.7071068 0.7071068 0 0" material="hinge_metal" group="0"/>
           <geom name="lid_tab" friction="0.3 0.005 0.0001" type="cylinder" size="0.008 0.025" pos="-0.19 0.12 0" quat="0.7071068 0.7071068 0 0" material="hinge_metal" group="0"/>
