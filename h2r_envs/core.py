@@ -77,10 +77,16 @@ def env_option_defaults(spec: TaskSpec) -> dict[str, Any]:
 
 
 def check_env_options(spec: TaskSpec, options: dict[str, Any]) -> None:
-    """Raise :class:`UnknownNameError` for an option ``spec``'s env does not take."""
+    """Raise :class:`UnknownNameError` for an option ``spec``'s env does not take, or a value outside the
+    choices its class declares in ``option_choices`` -- before any env is built."""
+    from h2r_base.plugins import resolve
+
     valid = env_option_names(spec)
-    for name in options:
+    choices = getattr(resolve(spec.entry_point), "option_choices", {})
+    for name, value in options.items():
         check_choice(f"option of {spec.env_id}", name, valid)
+        if name in choices:
+            check_choice(name, value, choices[name])
 
 
 class H2REnv(gym.Env):
@@ -101,6 +107,8 @@ class H2REnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 80}
+    #: The values a string option may take (checked by :func:`check_env_options` before an env is built).
+    option_choices: dict[str, Sequence[str]] = {"lighting": LIGHTING_MODES, "obs_mode": OBS_MODES}
 
     def __init__(
         self,

@@ -89,6 +89,8 @@ class RLBenchEnv(H2REnv):
             ``render_mode``: see :class:`h2r_envs.core.H2REnv`.
     """
 
+    option_choices = {**H2REnv.option_choices, "action_mode": ACTION_MODES}
+
     def __init__(self, task: str, *, action_mode: str = "keyframe", keyframe_steps: int = 100,
                  image_size: int = 128, **options):
         spec = task_spec("rlbench", task)

@@ -28,6 +28,8 @@ ASSETS = ("h2r_envs:assets/rlbench",) + tuple(f"robosuite:models/assets/{p}" for
 PRESET_OVERRIDES = {
     "paper": {"n_eval_episodes": 20, "image_size": 128, "training": {"dp": {"epochs": 800}}},
     "quick": {"image_size": 96, "encoder_input_size": 112},
+    # the dense expert needs ~170 control steps (keyframe episodes stop at KEYFRAME_HORIZON anyway)
+    "smoke": {"max_episode_steps": 200},
 }
 
 

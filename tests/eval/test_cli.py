@@ -30,6 +30,11 @@ def _run(*args, env=None):
         (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--seeds", "a"], "comma-separated integers"),
         (["envs", "--suite", "pushtt"], "unknown suite 'pushtt'"),
         (["demos", "record", "--suite", "cortexbench", "--n", "-1"], "positive integer"),
+        (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--demo-density", "dense"],
+         "applies to suites with keyframe and dense demos"),
+        (["--encoder", "random-vit-tiny", "--suite", "rlbench", "--demo-density", "dense", "--env-option",
+          "action_mode=delta"], "not both"),
+        (["--encoder", "random-vit-tiny", "--suite", "rlbench", "--env-option", "action_mode=joint"], "valid: delta, keyframe"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(args, needle):
@@ -79,3 +84,18 @@ def test_report_and_listings(tmp_path, capsys):
     assert main(["envs", "--episodes", "2", "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert "h2r/CortexBench-Hammer-v0" in out and "2/2 (100%)" in out
+
+
+def test_an_env_option_at_its_default_is_the_default_run():
+    from h2r_eval.pipeline import RunRequest
+    from h2r_eval.presets import PRESETS
+
+    def options(**env_options):
+        r = RunRequest(encoder="random-vit-tiny", suite="rlbench", policy="dp", preset=PRESETS["smoke"],
+                       env_options=env_options)
+        r.validate()
+        return r.env_options
+
+    assert options(action_mode="keyframe") == {}, "sparse demos are RLBench's default: the same run and result file"
+    assert options(action_mode="delta") == {"action_mode": "delta"}
+    assert options(action_mode="delta", keyframe_steps=100) == {"action_mode": "delta"}
