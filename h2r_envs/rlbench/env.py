@@ -46,9 +46,12 @@ from h2r_envs.rlbench.scene import MUJOCO_CAMERA, TABLE_OFFSET, scene_class
 from h2r_envs.rlbench.tasks import ACTION_MODES, KEYFRAME_HORIZON
 from h2r_envs.robomimic.robosuite_setup import (
     COLLISION_GROUPS,
+    PANDA_POS_LO,
     ROBOSUITE_KWARGS,
     _quiet_robosuite,
     controller_config,
+    mujoco_warnings,
+    panda_agent_pos,
     seeded_global_numpy,
 )
 from h2r_envs.specs import task_spec
@@ -114,8 +117,7 @@ class RLBenchEnv(H2REnv):
         self._scene_lighting = SceneLighting(self._model, self._data)
         self._site = self._rs.robots[0].eef_site_id["right"]
         self._touched, self._n_actions, self._last_steps = False, 0, 0
-        self._pos_lo = np.array([-3.0] * 3 + [-1.0] * 4 + [-0.1] * 2, np.float32)
-        self._build_spaces(7, spaces.Box(self._pos_lo, -self._pos_lo, dtype=np.float32),
+        self._build_spaces(7, spaces.Box(PANDA_POS_LO, -PANDA_POS_LO, dtype=np.float32),
                            spaces.Box(-np.inf, np.inf, (len(self._state_vector()),), np.float32))
 
     @property
@@ -195,12 +197,10 @@ class RLBenchEnv(H2REnv):
         return self._cameras.render(self._data, MUJOCO_CAMERA[camera])
 
     def _agent_pos(self) -> np.ndarray:
-        o = self._obs
-        p = np.concatenate([o["robot0_eef_pos"], o["robot0_eef_quat"], o["robot0_gripper_qpos"]]).astype(np.float32)
-        return np.clip(p, self._pos_lo, -self._pos_lo)
+        return panda_agent_pos(self._obs)
 
     def _physics_warnings(self) -> int:
-        return int(sum(w.number for w in self._data.warning))
+        return mujoco_warnings(self._data)
 
     def _state_vector(self) -> np.ndarray:
         rs = self._rs

@@ -31,7 +31,14 @@ from gymnasium import spaces
 from h2r_envs.core import H2REnv
 from h2r_envs.lighting import SceneLighting
 from h2r_envs.rendering import MujocoCameras
-from h2r_envs.robomimic.robosuite_setup import COLLISION_GROUPS, make_robosuite, seeded_global_numpy
+from h2r_envs.robomimic.robosuite_setup import (
+    COLLISION_GROUPS,
+    PANDA_POS_LO,
+    make_robosuite,
+    mujoco_warnings,
+    panda_agent_pos,
+    seeded_global_numpy,
+)
 from h2r_envs.robomimic.tasks import ObjectReadout
 from h2r_envs.specs import task_spec
 
@@ -57,9 +64,7 @@ class RobomimicEnv(H2REnv):
         self._bind_model()
         self.mark_episode_start()
         state_dim = len(self._state_vector())
-        # eef position (m, world), quaternion, finger joints (m): bounds well outside what the arm reaches
-        self._pos_lo = np.array([-3.0] * 3 + [-1.0] * 4 + [-0.1] * 2, np.float32)
-        self._build_spaces(7, spaces.Box(self._pos_lo, -self._pos_lo, dtype=np.float32),
+        self._build_spaces(7, spaces.Box(PANDA_POS_LO, -PANDA_POS_LO, dtype=np.float32),
                            spaces.Box(-np.inf, np.inf, (state_dim,), np.float32))
 
     @property
@@ -156,12 +161,10 @@ class RobomimicEnv(H2REnv):
         return self._cameras.render(self._data, camera)
 
     def _agent_pos(self) -> np.ndarray:
-        o = self._obs
-        p = np.concatenate([o["robot0_eef_pos"], o["robot0_eef_quat"], o["robot0_gripper_qpos"]]).astype(np.float32)
-        return np.clip(p, self._pos_lo, -self._pos_lo)
+        return panda_agent_pos(self._obs)
 
     def _physics_warnings(self) -> int:
-        return int(sum(w.number for w in self._data.warning))
+        return mujoco_warnings(self._data)
 
     def _state_vector(self) -> np.ndarray:
         o = self._obs

@@ -137,3 +137,21 @@ def make_robosuite(task: str, **overrides):
     kwargs = {**ROBOSUITE_KWARGS, "controller_configs": controller_config(), "has_renderer": False,
               "has_offscreen_renderer": False, "use_camera_obs": False, "hard_reset": False, **overrides}
     return robosuite.make(task_spec("robomimic", task).params.robosuite_env, **kwargs)
+
+
+#: Bounds of the Panda's ``agent_pos`` (eef position in m, quaternion, finger joints in m): well
+#: outside what the arm reaches.
+PANDA_POS_LO = np.array([-3.0] * 3 + [-1.0] * 4 + [-0.1] * 2, np.float32)
+
+
+def panda_agent_pos(obs: dict) -> np.ndarray:
+    """robomimic's low-dim robot input from robosuite's observations: eef position, quaternion (xyzw),
+    finger joints, float32 ``(9,)``, clipped to :data:`PANDA_POS_LO` .. ``-PANDA_POS_LO``."""
+    p = np.concatenate([obs["robot0_eef_pos"], obs["robot0_eef_quat"], obs["robot0_gripper_qpos"]])
+    return np.clip(p.astype(np.float32), PANDA_POS_LO, -PANDA_POS_LO)
+
+
+def mujoco_warnings(data) -> int:
+    """MuJoCo warnings raised in ``data`` (an ``MjData``) since its last reset."""
+    return int(sum(w.number for w in data.warning))
+
