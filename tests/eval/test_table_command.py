@@ -90,7 +90,7 @@ def test_no_run_shows_what_results_hold_and_refuses_mixed_fingerprints(il_res, t
     assert any(c.marked for c in marked.cells.values()) and "‡" in render(marked, "text")
 
 
-@pytest.mark.parametrize("table", ["sub_goal", "light", "uva_backbone", "density"])
+@pytest.mark.parametrize("table", ["sub_goal", "light", "uva_backbone", "ablation"])
 def test_tables_whose_envs_do_not_exist_yet_print_the_paper(table, tmp_path, capsys):
     assert main(["table", table, "--preset", "smoke", "--stand-in", "random-vit-tiny", "--results", str(tmp_path),
                  "--no-progress"]) == 0
