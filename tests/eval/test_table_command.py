@@ -40,8 +40,7 @@ def test_il_res_layout_with_the_papers_numbers_and_paired_deltas(il_res):
     text = render(build, "text")
     assert "MAE (SSv2) [stand-in: random-vit-tiny]" in text and "MAE (H2R) [stand-in: oracle-state]" in text
     assert "(84.0)" in text and "(88.0)" in text, "the paper's CortexBench numbers beside ours"
-    assert "needs h2r/RLBench-CloseBox-v0" not in text.splitlines()[0]
-    assert "needs (not registered yet" in text and "h2r/RLBench-CloseBox-v0" in text
+    assert "CloseBox" in text.splitlines()[0], "every paper column is shown"
     delta = next(line for line in text.splitlines() if line.startswith("Δ MAE (H2R) − MAE (SSv2)"))
     assert "p=" in delta
     rows = {r.label: r for r in build.rows}
@@ -50,6 +49,8 @@ def test_il_res_layout_with_the_papers_numbers_and_paired_deltas(il_res):
     # only CortexBench ran: the other groups' cells are kept, "not run"
     pusht = build.cell(rows["MAE (H2R)"], next(c for c in build.columns if c.task == "PushT"))
     assert pusht.episodes == [] and pusht.status == "not run"
+    box = build.cell(rows["MAE (H2R)"], next(c for c in build.columns if c.task == "CloseBox"))
+    assert box.episodes == [] and box.status == "not run", "a registered env outside --groups is not run"
     assert "checkpoint rule: final checkpoint" in text and "exact McNemar" in text
 
 
