@@ -45,34 +45,33 @@ def check_choice(kind: str, value: str, choices: Sequence[str]) -> str:
     return value
 
 
-def env_option_names(spec: TaskSpec) -> list[str]:
-    """The keyword options ``gym.make(spec.env_id, ...)`` accepts (the env class's and :class:`H2REnv`'s)."""
+def _init_parameters(spec: TaskSpec) -> list[Any]:
+    """The ``__init__`` parameters of ``spec``'s env class and its bases up to ``gym.Env``, subclass first."""
     import inspect
 
     from h2r_base.plugins import resolve
 
-    names: set[str] = {"max_episode_steps"}  # Gymnasium's own
+    out = []
     for cls in resolve(spec.entry_point).__mro__:
         if cls is gym.Env:
             break
         if "__init__" in vars(cls):
-            params = inspect.signature(cls.__init__).parameters.values()
-            names |= {p.name for p in params if p.kind is p.KEYWORD_ONLY or p.kind is p.POSITIONAL_OR_KEYWORD}
-    return sorted(names - {"self", "spec", "task"})
+            out += list(inspect.signature(cls.__init__).parameters.values())
+    return out
+
+
+def env_option_names(spec: TaskSpec) -> list[str]:
+    """The keyword options ``gym.make(spec.env_id, ...)`` accepts (the env class's and :class:`H2REnv`'s)."""
+    names = {p.name for p in _init_parameters(spec) if p.kind is p.KEYWORD_ONLY or p.kind is p.POSITIONAL_OR_KEYWORD}
+    return sorted((names | {"max_episode_steps"}) - {"self", "spec", "task"})  # max_episode_steps: Gymnasium's own
 
 
 def env_option_defaults(spec: TaskSpec) -> dict[str, Any]:
     """The default value of every keyword option of ``spec``'s env that has one (the subclass's win)."""
-    import inspect
-
-    from h2r_base.plugins import resolve
-
     out: dict[str, Any] = {}
-    for cls in reversed(resolve(spec.entry_point).__mro__):
-        if "__init__" in vars(cls) and cls is not gym.Env and issubclass(cls, gym.Env):
-            for p in inspect.signature(cls.__init__).parameters.values():
-                if p.default is not p.empty:
-                    out[p.name] = p.default
+    for p in reversed(_init_parameters(spec)):  # bases first, so a subclass's default overwrites
+        if p.default is not p.empty:
+            out[p.name] = p.default
     return out
 
 
