@@ -36,7 +36,10 @@ def now() -> str:
 def package_versions(specs=()) -> dict[str, str]:
     """Versions of :data:`TRACKED_PACKAGES` and of every package the tasks ``specs`` take assets from."""
     out = {}
-    asset_packages = [a.partition(":")[0] for spec in specs for a in spec.assets]
+    owners = metadata.packages_distributions()
+    asset_packages = [
+        dist for spec in specs for a in spec.assets for dist in owners.get(a.partition(":")[0], [a.partition(":")[0]])
+    ]
     for name in dict.fromkeys([*TRACKED_PACKAGES, *asset_packages]):
         try:
             out[name] = metadata.version(name)
@@ -45,8 +48,16 @@ def package_versions(specs=()) -> dict[str, str]:
     return out
 
 
+#: Files under an asset folder that the simulator never reads: documentation and Python caches.
+NOT_ASSETS = (".md", ".txt", ".pyc")
+
+
 def asset_hash(spec) -> str:
-    """sha256 over the simulator asset files a task declares (``TaskSpec.assets``: paths and bytes)."""
+    """sha256 over the simulator asset files a task declares (``TaskSpec.assets``: paths and bytes).
+
+    In a declared folder, documentation and caches beside the models (:data:`NOT_ASSETS`) are left
+    out, so editing an asset folder's README does not invalidate results; a declared file always
+    counts."""
     return _hash_assets(spec.assets)
 
 
@@ -68,7 +79,7 @@ def _hash_assets(assets: tuple[str, ...]) -> str:
             raise ConfigError(f"asset {asset} does not exist ({root})")
         h.update(asset.encode())
         for p in sorted(root.rglob("*")) if root.is_dir() else [root]:
-            if p.is_file():
+            if p.is_file() and not (root.is_dir() and (p.suffix in NOT_ASSETS or "__pycache__" in p.parts)):
                 h.update(str(p.relative_to(root) if root.is_dir() else p.name).encode())
                 h.update(p.read_bytes())
     return h.hexdigest()

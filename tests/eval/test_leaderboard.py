@@ -115,3 +115,33 @@ def test_paper_table_chart_labels_stand_ins_and_is_byte_stable():
     assert "MAE (SSv2) [stand-in: random-vit-tiny]" in svg and "MAE (H2R)" in svg
     assert "MAE (H2R) [stand-in" not in svg
     assert chart_svg(table) == svg
+
+
+def test_asset_hash_counts_models_not_their_readme(tmp_path, monkeypatch):
+    """Editing an asset folder's README keeps the fingerprint; editing a model changes it."""
+    from h2r_eval import results as results_module
+
+    pkg = tmp_path / "assetpkg"
+    (pkg / "models").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "models" / "box.xml").write_text("<mujoco/>")
+    (pkg / "models" / "README.md").write_text("how it was made")
+    monkeypatch.syspath_prepend(str(tmp_path))
+
+    def digest():
+        results_module._hash_assets.cache_clear()
+        return results_module._hash_assets(("assetpkg:models",))
+
+    first = digest()
+    (pkg / "models" / "README.md").write_text("how it was made, and why")
+    assert digest() == first
+    (pkg / "models" / "box.xml").write_text("<mujoco model='box'/>")
+    assert digest() != first
+
+
+def test_own_asset_package_is_recorded_under_its_distribution():
+    from h2r_envs.specs import suite_specs
+    from h2r_eval.results import package_versions
+
+    versions = package_versions(suite_specs("rlbench"))
+    assert "h2r_envs" not in versions and versions["h2r"] != "absent" and versions["robosuite"] != "absent"
