@@ -3,14 +3,49 @@
 Anti-aliasing (multisampling), the shadow map, reflections and the skybox are off by default: about
 3-10x faster under software rendering, measured by ``bench/render.py`` against the simulators'
 defaults. Only the cameras a caller asks for are drawn.
+
+GL contexts are made lazily, by the first frame, in the process that draws it; a context never
+crosses a fork. EGL cannot be used in a child forked after its parent drew anything (measured: the
+child's first ``mujoco.Renderer`` blocks forever), so such a child gets a one-line
+:class:`GLForkError` naming the fix instead of a hang. Building an env does not draw, so
+``gymnasium.make_vec(..., vectorization_mode="async")`` works with the default ``fork`` start method:
+Gymnasium's spaces-reading env in the parent never touches GL.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
+
+from h2r_base.errors import H2RError
+
+#: The process that made a GL context, and whether this process was forked from one that had.
+_drew_in_pid: int | None = None
+_forked_after_drawing = False
+
+
+class GLForkError(H2RError):
+    """A forked process tried to draw after its parent had drawn with EGL (which would block forever)."""
+
+
+def _mark_child() -> None:
+    global _forked_after_drawing
+    if _drew_in_pid is not None:
+        _forked_after_drawing = True
+
+
+os.register_at_fork(after_in_child=_mark_child)
+
+
+def _check_can_draw() -> None:
+    if _forked_after_drawing and os.environ.get("MUJOCO_GL", "egl") == "egl":
+        raise GLForkError(
+            f"process {os.getpid()} was forked after its parent drew with EGL, which cannot cross a fork; "
+            "start workers with the 'spawn' method (gymnasium.make_vec(..., vector_kwargs={'context': 'spawn'}), "
+            "multiprocessing.get_context('spawn')) or do not render in the parent before forking")
 
 
 class MujocoCameras:
@@ -36,19 +71,32 @@ class MujocoCameras:
             model.vis.quality.shadowsize = 0
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, image_size)
         model.vis.global_.offheight = max(model.vis.global_.offheight, image_size)
-        self._renderer = mujoco.Renderer(model, image_size, image_size)
+        self._model, self._size = model, image_size
+        self._renderer: Any = None
+        self._pid: int | None = None
         self._fast = fast
-        self.refresh()
         self._flip = frozenset(flip)
         self._option = mujoco.MjvOption()
         for group in hidden_groups:
             self._option.geomgroup[group] = 0
 
+    def _ensure(self) -> Any:
+        """The renderer of this process, made on first use (an inherited one is dropped, never used)."""
+        global _drew_in_pid
+        if self._renderer is None or self._pid != os.getpid():
+            import mujoco
+
+            _check_can_draw()
+            self._renderer = mujoco.Renderer(self._model, self._size, self._size)
+            self._pid = _drew_in_pid = os.getpid()
+            self.refresh()
+        return self._renderer
+
     def refresh(self) -> None:
         """(Re-)clear the shadow, reflection and skybox flags; suites whose resets touch the scene call it."""
         import mujoco
 
-        if self._fast:
+        if self._fast and self._renderer is not None and self._pid == os.getpid():
             flags = self._renderer.scene.flags
             for flag in (
                 mujoco.mjtRndFlag.mjRND_SHADOW,
@@ -59,17 +107,20 @@ class MujocoCameras:
 
     def render(self, data: Any, camera: str) -> np.ndarray:
         """One upright frame of ``camera``: uint8 ``(S, S, 3)``."""
-        self._renderer.update_scene(data, camera=camera, scene_option=self._option)
-        image = self._renderer.render()
+        renderer = self._ensure()
+        renderer.update_scene(data, camera=camera, scene_option=self._option)
+        image = renderer.render()
         if camera in self._flip:
             image = np.ascontiguousarray(image[::-1, ::-1])
         return image
 
     @property
     def renderer(self) -> Any:
-        """The ``mujoco.Renderer`` inside (tests compare its raw frames with ours)."""
-        return self._renderer
+        """The ``mujoco.Renderer`` inside, made if needed (tests compare its raw frames with ours)."""
+        return self._ensure()
 
     def close(self) -> None:
-        """Release the GL context (an unclosed one prints EGL errors at exit)."""
-        self._renderer.close()
+        """Release this process's GL context, if it made one (an unclosed one prints EGL errors at exit)."""
+        if self._renderer is not None and self._pid == os.getpid():
+            self._renderer.close()
+        self._renderer = None

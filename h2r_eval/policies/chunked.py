@@ -54,9 +54,16 @@ class ChunkedConfig(PolicyConfig):
     """Frozen mode: ``pooled`` vectors or spatial ``tokens`` (for policies that take them)."""
     device: str = "auto"
     """Where the policy trains and runs: ``cpu``, ``cuda`` or ``auto`` (CUDA when available)."""
+    normalize_actions: bool = True
+    """Train on demo actions scaled as lerobot's processor scales them (DP: each dimension's range onto
+    ``[-1, 1]``; ACT: mean / std) and scale the policy's outputs back. lerobot's policies do not scale
+    actions themselves; its training pipeline does, and without it DP's clipped ``[-1, 1]`` samples
+    drown small action dimensions (rotations of ~0.01) in denoising error. ``False``: raw actions."""
 
     #: Whether spatial tokens can feed this policy.
     takes_tokens = False
+    #: lerobot's ``normalization_mapping["ACTION"]`` for this policy (``min_max`` or ``mean_std``).
+    action_normalization = "mean_std"
 
     @property
     def torch_device(self) -> str:
@@ -178,7 +185,7 @@ def train_chunked(name: str, episodes: list[dict], cfg: ChunkedConfig, seed: int
     """
     cfg.validate()
     encoder = context.encoder
-    norms = demo_norms(episodes)
+    norms = demo_norms(episodes, cfg.action_normalization if cfg.normalize_actions else None)
     data = TrainingFrames(episodes, cfg, norms)
     cameras = tuple(episodes[0].get("tokens") or episodes[0].get("pixels") or context.cameras or ())
     grid = None
@@ -278,8 +285,8 @@ class ChunkedActor(Actor):
                 t = frames_to_float(t)
             batch[key] = t.to(self._device)
         with torch.inference_mode():
-            actions = self.policy.select_action(batch)
-        return actions.cpu().numpy()[slots]
+            actions = self.policy.select_action(batch).cpu().numpy()[slots]
+        return self.norms["action"].inverse(actions) if "action" in self.norms else actions
 
     def save(self, path: str | Path) -> Path:
         """lerobot's ``save_pretrained`` plus the card (encoder, statistics, settings)."""

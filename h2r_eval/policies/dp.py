@@ -27,6 +27,8 @@ class DPConfig(ChunkedConfig):
     action_steps: int = 8
     """Actions executed per prediction."""
 
+    action_normalization = "min_max"
+
     @property
     def n_obs(self) -> int:
         return self.obs_steps

@@ -24,7 +24,8 @@ class TrainingFrames:
         """``cfg`` is the policy's :class:`~h2r_eval.policies.chunked.ChunkedConfig` (windows, time axis)."""
         self.cfg = cfg
         self.state = torch.from_numpy(norms["state"](np.concatenate([e["agent_pos"] for e in episodes])))
-        self.actions = torch.from_numpy(np.concatenate([e["actions"] for e in episodes]).astype(np.float32))
+        actions = np.concatenate([e["actions"] for e in episodes]).astype(np.float32)
+        self.actions = torch.from_numpy(norms["action"](actions) if "action" in norms else actions)
         self.features = self.tokens = self.pixels = None
         first = episodes[0]
         if "features" in first:
@@ -69,9 +70,12 @@ class TrainingFrames:
         return out
 
 
-def demo_norms(episodes: list[dict]) -> dict[str, Standardiser]:
-    """Standardisers of the demo inputs: proprioception and the features or tokens."""
+def demo_norms(episodes: list[dict], action_mode: str | None = None) -> dict[str, Standardiser]:
+    """Standardisers of the demo inputs (proprioception and the features or tokens) and, with an
+    ``action_mode`` (``min_max`` or ``mean_std``), of the actions the policy learns to output."""
     norms = {"state": Standardiser(np.concatenate([e["agent_pos"] for e in episodes]))}
+    if action_mode is not None:
+        norms["action"] = Standardiser(np.concatenate([e["actions"] for e in episodes]), mode=action_mode)
     if "features" in episodes[0]:
         norms["features"] = Standardiser(np.concatenate([e["features"] for e in episodes]))
     elif "tokens" in episodes[0]:

@@ -44,17 +44,31 @@ def run_epochs(n_samples: int, step: Callable[[torch.Tensor], float], *, epochs:
 
 
 class Standardiser:
-    """Per-dimension mean / std of the demo inputs (the last axis)."""
+    """Per-dimension affine scaling of demo data (the last axis): ``(x - mean) / std``.
 
-    def __init__(self, x: np.ndarray | None = None, *, mean=None, std=None):
+    Built from data it is the mean / std (``mode="mean_std"``) or maps each dimension's demo range onto
+    ``[-1, 1]`` (``mode="min_max"``: ``mean`` is the range's centre, ``std`` its half-width) -- lerobot's
+    two normalisation modes. :meth:`inverse` maps a policy's output back.
+    """
+
+    def __init__(self, x: np.ndarray | None = None, *, mean=None, std=None, mode: str = "mean_std"):
         if x is not None:
             flat = x.reshape(-1, x.shape[-1])
-            mean, std = flat.mean(0), flat.std(0) + 1e-6
+            if mode == "mean_std":
+                mean, std = flat.mean(0), flat.std(0) + 1e-6
+            elif mode == "min_max":
+                lo, hi = flat.min(0), flat.max(0)
+                mean, std = (hi + lo) / 2, (hi - lo) / 2 + 1e-6
+            else:
+                raise ValueError(f"normalisation mode must be mean_std or min_max, got '{mode}'")
         self.mean = np.asarray(mean, np.float32)
         self.std = np.asarray(std, np.float32)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         return ((x - self.mean) / self.std).astype(np.float32)
+
+    def inverse(self, y: np.ndarray) -> np.ndarray:
+        return (y * self.std + self.mean).astype(np.float32)
 
     def as_dict(self) -> dict:
         return {"mean": self.mean.tolist(), "std": self.std.tolist()}

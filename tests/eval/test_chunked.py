@@ -69,6 +69,41 @@ def test_policies_are_lerobots_and_train(kind):
     assert a.shape == (3, 2) and b.shape == (2, 2) and np.isfinite(b).all()
 
 
+def test_action_scaling_is_lerobots_per_policy():
+    """DP scales actions min-max, ACT mean / std: the modes of lerobot's own configs."""
+    from lerobot.policies.act.configuration_act import ACTConfig as LerobotACT
+    from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
+
+    assert DPConfig.action_normalization == DiffusionConfig.__dataclass_fields__[
+        "normalization_mapping"].default_factory()["ACTION"].value.lower()
+    assert ACTConfig.action_normalization == LerobotACT.__dataclass_fields__[
+        "normalization_mapping"].default_factory()["ACTION"].value.lower()
+    x = np.array([[10.0, -0.01], [12.0, 0.03], [11.0, 0.0]], np.float32)
+    mm = Standardiser(x, mode="min_max")
+    np.testing.assert_allclose(mm(x).min(0), [-1, -1], atol=1e-4)
+    np.testing.assert_allclose(mm(x).max(0), [1, 1], atol=1e-4)
+    np.testing.assert_allclose(mm.inverse(mm(x)), x, atol=1e-5)
+    with pytest.raises(ValueError, match="min_max"):
+        Standardiser(x, mode="minmax")
+
+
+@pytest.mark.parametrize("normalize", [True, False])
+def test_dp_acts_in_the_demos_action_units(normalize):
+    """Demo actions far outside [-1, 1]: DP's clipped samples reach them only through the scaling."""
+    rng = np.random.default_rng(3)
+    episodes = _episodes(rng)
+    for e in episodes:
+        e["actions"] = (11 + e["actions"]).astype(np.float32)   # in [10, 12]
+    actor = train("dp", episodes, epochs=2, batch_size=16, normalize_actions=normalize)
+    assert ("action" in actor.norms) is normalize
+    actor.reset(2)
+    a = actor.act([0, 1], rng.normal(size=(2, 6)).astype(np.float32), np.zeros((2, 2), np.float32))
+    if normalize:
+        assert ((a >= 10 - 1e-3) & (a <= 12 + 1e-3)).all(), a
+    else:
+        assert (np.abs(a) <= 1 + 1e-6).all(), a
+
+
 def test_dp_samples_follow_lerobots_windows():
     ep = {"features": np.arange(5, dtype=np.float32)[:, None], "agent_pos": np.zeros((5, 1), np.float32),
           "actions": np.arange(5, dtype=np.float32)[:, None]}
