@@ -71,8 +71,12 @@ PRESETS: dict[str, Preset] = {
                     max_episode_steps=None, train_seeds=(0, 1, 2), n_envs=8,
                     training={"dp": {"epochs": 200}, "act": {"epochs": 200}}),
     # Sized for a 2-core CPU: smaller frames and encoder input, fewer demos and rollouts.
+    # DP predicts the clean chunk at 10x lerobot's learning rate: within 20 CPU epochs epsilon
+    # prediction at 1e-4 does not learn a closed-loop policy even from the privileged state (0/12 on
+    # dense CloseBox, where BC reaches 10/12); see DPConfig.prediction.
     "quick": Preset("quick", n_demos=15, image_size=112, encoder_input_size=112, n_eval_episodes=12,
-                    max_episode_steps=None, train_seeds=(0,), n_envs=12),
+                    max_episode_steps=None, train_seeds=(0,), n_envs=12,
+                    training={"dp": {"prediction": "sample", "lr": 1e-3}}),
     "smoke": Preset("smoke", n_demos=2, image_size=64, encoder_input_size=64, n_eval_episodes=2,
                     max_episode_steps=15, train_seeds=(0,), n_envs=2,
                     training={EVERY_POLICY: {"epochs": 1}, "bc": {"epochs": 2, "batch_size": 64}}),

@@ -24,6 +24,7 @@ import numpy as np
 import torch
 
 from encoders.base import Encoder
+from h2r_base.errors import H2RError
 from h2r_base.progress import progress_bar
 from h2r_envs.specs import EpisodeMetric, get_spec
 from h2r_eval.policies.base import Actor
@@ -144,6 +145,10 @@ class Observer:
         return x
 
 
+class NonFiniteActionError(H2RError):
+    """A policy produced NaN or infinity (the message names the policy, the step and the seed)."""
+
+
 def make_eval_envs(env_id: str, encoder: Encoder, settings: EvalSettings, n: int) -> list[gym.Env]:
     """``n`` envs for evaluating on ``env_id``: state mode for pseudo-encoders, lazy pixels otherwise."""
     kwargs: dict[str, Any] = {**settings.env_options, "image_size": settings.image_size, "lighting": settings.lighting}
@@ -176,6 +181,11 @@ def _run_wave(envs: list[gym.Env], wave: list[int], actor: Actor, observer: Obse
         timings.policy += t2 - t1
         still = []
         for i, a in zip(active, actions):
+            if not np.isfinite(a).all():
+                name = getattr(actor, "name", type(actor).__name__)
+                raise NonFiniteActionError(
+                    f"policy '{name}' gave a non-finite action {np.asarray(a).tolist()} at step {records[i].data['length']} "
+                    f"of the episode with seed {wave[i]}")
             _, reward, terminated, truncated, info = envs[i].step(np.clip(a, -1.0, 1.0))
             if records[i].update(reward, terminated, truncated, info, settings.end_on_success):
                 on_done(records[i].data)

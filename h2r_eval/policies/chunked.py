@@ -54,6 +54,8 @@ class ChunkedConfig(PolicyConfig):
     """Frozen mode: ``pooled`` vectors or spatial ``tokens`` (for policies that take them)."""
     device: str = "auto"
     """Where the policy trains and runs: ``cpu``, ``cuda`` or ``auto`` (CUDA when available)."""
+    lr: float | None = None
+    """AdamW learning rate; ``None``: lerobot's default for the policy (DP and ACT: 1e-4)."""
     normalize_actions: bool = True
     """Train on demo actions scaled as lerobot's processor scales them (DP: each dimension's range onto
     ``[-1, 1]``; ACT: mean / std) and scale the policy's outputs back. lerobot's policies do not scale
@@ -93,8 +95,8 @@ class ChunkedConfig(PolicyConfig):
             raise ConfigError(f"device must be auto, cpu or cuda, got '{self.device}'")
         if self.device == "cuda" and not torch.cuda.is_available():
             raise ConfigError("device cuda requested but torch sees no CUDA device")
-        if self.epochs < 0 or self.batch_size < 1:
-            raise ConfigError("epochs must be >= 0 and batch_size >= 1")
+        if self.epochs < 0 or self.batch_size < 1 or (self.lr is not None and self.lr <= 0):
+            raise ConfigError("epochs must be >= 0, batch_size >= 1 and lr > 0")
         return self
 
     # --- what each policy says about itself ------------------------------------------------------
@@ -202,7 +204,7 @@ def train_chunked(name: str, episodes: list[dict], cfg: ChunkedConfig, seed: int
         device = torch.device(cfg.torch_device)
         policy = instantiate(cfg, conf, encoder).to(device)
         gen = torch.Generator().manual_seed(seed)
-        opt = torch.optim.AdamW(policy.get_optim_params(), lr=policy.config.optimizer_lr,
+        opt = torch.optim.AdamW(policy.get_optim_params(), lr=cfg.lr or policy.config.optimizer_lr,
                                 weight_decay=policy.config.optimizer_weight_decay)
 
         def step(idx: torch.Tensor) -> float:

@@ -16,6 +16,9 @@ from h2r_eval.policies.chunked import ChunkedConfig, chunked_policy
 from h2r_eval.policies.lerobot_modules import EncoderBackbone
 
 
+PREDICTIONS = ("epsilon", "sample")
+
+
 @dataclass(frozen=True)
 class DPConfig(ChunkedConfig):
     """Diffusion Policy settings (beside the shared ones of :class:`ChunkedConfig`)."""
@@ -26,6 +29,11 @@ class DPConfig(ChunkedConfig):
     """Observation history."""
     action_steps: int = 8
     """Actions executed per prediction."""
+    prediction: str = "epsilon"
+    """What the denoiser predicts: ``epsilon`` (the noise; lerobot's and the DP paper's default) or
+    ``sample`` (the clean action chunk). Measured here: on 15 dense CloseBox demos with oracle state,
+    20 epochs at lr 1e-3 reach an open-loop action error of 0.03 with ``sample`` against 0.10 with
+    ``epsilon`` (BC: 0.02), and close the box 6/12 against 0/12 -- the ``quick`` preset uses it."""
 
     action_normalization = "min_max"
 
@@ -45,6 +53,8 @@ class DPConfig(ChunkedConfig):
         super().validate()
         if self.action_steps > self.horizon - self.obs_steps + 1:
             raise ConfigError("action_steps must be <= horizon - obs_steps + 1 (lerobot's constraint)")
+        if self.prediction not in PREDICTIONS:
+            raise ConfigError(f"prediction must be one of {', '.join(PREDICTIONS)}, got '{self.prediction}'")
         return self
 
     def lerobot_classes(self):
@@ -60,7 +70,8 @@ class DPConfig(ChunkedConfig):
                 raise ConfigError(f"DP fine-tuning needs an even encoder width, got {encoder_dim}")
             extra = dict(crop_shape=None, spatial_softmax_num_keypoints=encoder_dim // 2)
         return dict(n_obs_steps=self.obs_steps, horizon=self.horizon, n_action_steps=self.action_steps,
-                    down_dims=(64, 128, 256), noise_scheduler_type="DDIM", num_inference_steps=10, **extra)
+                    down_dims=(64, 128, 256), noise_scheduler_type="DDIM", num_inference_steps=10,
+                    prediction_type=self.prediction, **extra)
 
     def install_encoder(self, policy, conf, encoder) -> None:
         policy.diffusion.rgb_encoder = EncoderBackbone(encoder, "pooled")

@@ -264,3 +264,36 @@ def test_dp_evaluation_is_the_same_whatever_the_global_torch_seed():
     assert runs[0] == runs[1]
     torch.manual_seed(2)
     assert torch.equal(after, torch.rand(1)), "the caller's generator is left as it was"
+
+
+def test_a_non_finite_action_is_an_error_naming_the_policy_and_step():
+    from h2r_eval.policies.base import Actor
+    from h2r_eval.rollout import EvalSettings, NonFiniteActionError, evaluate
+
+    class BrokenAfter3(Actor):
+        name = "broken"
+
+        def reset(self, n):
+            self.t = 0
+
+        def act(self, slots, obs, agent_pos):
+            self.t += 1
+            return np.full((len(slots), 2), np.nan if self.t > 3 else 0.0, np.float32)
+
+        def save(self, path):
+            raise NotImplementedError
+
+    enc = encoders.make("oracle-state")
+    settings = EvalSettings(cameras=("top",), image_size=32, max_episode_steps=12, n_envs=1)
+    with pytest.raises(NonFiniteActionError, match=r"policy 'broken' .* at step 3 of the episode with seed 100000"):
+        evaluate("h2r/PushT-PushT-v0", enc, BrokenAfter3(), [100000], settings, progress=False)
+
+
+def test_dp_prediction_and_lr_are_checked_and_reach_lerobot():
+    with pytest.raises(ConfigError, match="prediction must be one of epsilon, sample"):
+        DPConfig(prediction="velocity").validate()
+    with pytest.raises(ConfigError, match="lr > 0"):
+        DPConfig(lr=0.0).validate()
+    assert DPConfig(prediction="sample").lerobot_kwargs(8)["prediction_type"] == "sample"
+    assert PRESETS["quick"].training["dp"] == {"prediction": "sample", "lr": 1e-3}
+    assert "dp" not in PRESETS["paper"].training or "prediction" not in PRESETS["paper"].training["dp"]
