@@ -15,7 +15,6 @@ from h2r_eval.policies import register_policy
 from h2r_eval.policies.chunked import ChunkedConfig, chunked_policy
 from h2r_eval.policies.lerobot_modules import EncoderBackbone
 
-
 PREDICTIONS = ("epsilon", "sample")
 
 
