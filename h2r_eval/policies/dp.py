@@ -32,7 +32,8 @@ class DPConfig(ChunkedConfig):
     """What the denoiser predicts: ``epsilon`` (the noise; lerobot's and the DP paper's default) or
     ``sample`` (the clean action chunk). Measured here: on 15 dense CloseBox demos with oracle state,
     20 epochs at lr 1e-3 reach an open-loop action error of 0.03 with ``sample`` against 0.10 with
-    ``epsilon`` (BC: 0.02), and close the box 6/12 against 0/12 -- the ``quick`` preset uses it."""
+    ``epsilon`` (BC: 0.02), and close the box 6/12 against 0/12 (epsilon: at most 1/12 up to 80
+    epochs) -- the ``quick`` preset uses it."""
 
     action_normalization = "min_max"
 
