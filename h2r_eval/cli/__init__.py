@@ -195,6 +195,10 @@ def build_parser() -> argparse.ArgumentParser:
     envs.add_argument("--no-progress", action="store_true")
     sub.add_parser("encoders", help="list registered encoders and whether their weights are present")
     sub.add_parser("policies", help="list registered policies and their settings (defaults)")
+    doc = sub.add_parser("doctor", help="check GL, pinned versions, disk, CUDA; measure env speed per suite")
+    doc.add_argument("--suite", action="append", dest="suites", metavar="SUITE",
+                     help="measure only this suite (repeatable; default: every suite)")
+    doc.add_argument("--no-speed", action="store_true", help="skip the per-suite speed measurement")
     _add_pretrain(sub)
     parser.set_defaults(command_names=tuple(sub.choices))
     return parser

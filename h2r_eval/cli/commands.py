@@ -186,6 +186,19 @@ def cmd_policies(args) -> int:
     return 0
 
 
+def cmd_doctor(args) -> int:
+    from h2r_eval.doctor import run_doctor
+
+    if args.suites:
+        import h2r_envs
+        from h2r_base.errors import UnknownNameError
+
+        for suite in args.suites:
+            if suite not in h2r_envs.suites():
+                raise UnknownNameError("suite", suite, h2r_envs.suites())
+    return run_doctor(speed=not args.no_speed, suites=args.suites)
+
+
 def cmd_report(args) -> int:
     from h2r_eval.report import write_leaderboard
 
@@ -227,5 +240,5 @@ def cmd_submit(args) -> int:
     return 0
 
 
-COMMANDS = {"run": cmd_run, "demos": cmd_demos, "table": cmd_table, "report": cmd_report, "submit": cmd_submit,
+COMMANDS = {"doctor": cmd_doctor, "run": cmd_run, "demos": cmd_demos, "table": cmd_table, "report": cmd_report, "submit": cmd_submit,
             "envs": cmd_envs, "encoders": cmd_encoders, "policies": cmd_policies, "pretrain": cmd_pretrain}
