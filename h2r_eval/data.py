@@ -18,17 +18,23 @@ go through it). Each episode file holds, for ``T`` steps,
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from h2r_base.errors import H2RError
 from h2r_base.progress import progress_bar
 from h2r_base.storage import atomic_save_npz, atomic_write_json, config_hash, file_sha256, h2r_home
 from h2r_envs.experts import run_expert
 
 STORE_VERSION = 1
+
+
+class DemoFileError(H2RError):
+    """A demo episode file that is truncated, corrupted or changed since it was indexed."""
 
 
 @dataclass
@@ -72,6 +78,21 @@ class Episode:
 
     @classmethod
     def from_file(cls, path: Path, sha256: str = "") -> Episode:
+        """Load an episode file; with ``sha256`` (its index entry), the file must still match it.
+
+        Raises:
+            DemoFileError: the file is missing, unreadable or not the one indexed (one line naming it).
+        """
+        fix = "delete it and rerun to record it again"
+        if sha256 and Path(path).is_file() and file_sha256(path) != sha256:
+            raise DemoFileError(f"demo episode {path} does not match its index (changed or truncated); {fix}")
+        try:
+            return cls._read(path, sha256)
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as err:
+            raise DemoFileError(f"demo episode {path} is not readable ({type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''}); {fix}") from None
+
+    @classmethod
+    def _read(cls, path: Path, sha256: str) -> Episode:
         with np.load(path, allow_pickle=False) as z:
             pixels = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("pixels/")}
             return cls(

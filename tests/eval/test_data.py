@@ -81,3 +81,26 @@ def test_episode_file_is_plain_npz(store):
     with np.load(demo_set.episode_path(0), allow_pickle=False) as z:  # no pickled objects inside
         assert "pixels/corner2" in z.files and "state" in z.files
     assert isinstance(Episode.from_file(demo_set.episode_path(0)), Episode)
+
+
+def test_a_truncated_or_changed_demo_episode_is_one_line_exit_2(tmp_path, monkeypatch, capsys):
+    """The run refuses a damaged demo file with one line naming it (exit 2) and leaves every file as it was."""
+    from h2r_eval.cli import main
+    from h2r_eval.data import DemoFileError
+
+    monkeypatch.setenv("H2R_HOME", str(tmp_path / "home"))
+    argv = ["--encoder", "oracle-state", "--suite", "pusht", "--policy", "bc", "--preset", "smoke",
+            "--results", str(tmp_path / "results"), "--no-progress"]
+    assert main(argv) == 0
+    [episode] = sorted((tmp_path / "home" / "demos").rglob("episode_000001.npz"))
+    data = episode.read_bytes()
+    episode.write_bytes(data[: len(data) // 2])
+    others = {p: p.read_bytes() for p in (tmp_path / "home").rglob("*") if p.is_file()}
+    capsys.readouterr()
+    assert main([*argv, "--seeds", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and str(episode) in err and "does not match its index" in err
+    assert {p: p.read_bytes() for p in (tmp_path / "home").rglob("*") if p.is_file()} == others
+    # unreadable without an index entry to compare with (a file a kill left behind, say)
+    with pytest.raises(DemoFileError, match="is not readable .*delete it and rerun"):
+        Episode.from_file(episode)
