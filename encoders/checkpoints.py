@@ -92,8 +92,9 @@ def record_sha256(path: str | Path) -> str:
     return digest
 
 
-def verify_sha256(path: str | Path, expected: str | None, *, label: str) -> str:
-    """Check ``path`` against the publisher's ``expected`` sha256, or against the first-load record.
+def verify_sha256(path: str | Path, expected: str | None, *, label: str, record: bool = True) -> str:
+    """Check ``path`` against the publisher's ``expected`` sha256, or against the first-load record
+    (made now if there is none and ``record``; else the caller records it once the file loaded).
 
     Returns:
         The file's sha256.
@@ -108,11 +109,21 @@ def verify_sha256(path: str | Path, expected: str | None, *, label: str) -> str:
     key = str(path.resolve())
     if key in known and known[key] != digest:
         raise CheckpointError(f"{path}: sha256 {digest} differs from the {known[key]} recorded at its first load")
-    if key not in known:
+    if key not in known and record:
+        record_first_load(path, digest, label=label)
+    return digest
+
+
+def record_first_load(path: str | Path, digest: str, *, label: str) -> None:
+    """Record ``digest`` as ``path``'s first-load sha256 (with a warning), unless one is recorded.
+
+    Callers record only after the file loaded: a truncated download must not become the reference."""
+    path = Path(path)
+    known = _read_registry()
+    if str(path.resolve()) not in known:
         warnings.warn(f"{label}: no published sha256; recorded {digest[:16]}... for {path} in "
                       f"{sha256_registry_path()}", stacklevel=3)
         _record(path, digest, known)
-    return digest
 
 
 def load_strict(module: torch.nn.Module, state_dict: dict[str, torch.Tensor], *, source: str) -> None:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from encoders.base import Encoder
 from encoders.cards import Card, load_card, zoo_cards
-from encoders.checkpoints import CheckpointError, load_strict, read_checkpoint, verify_sha256
+from encoders.checkpoints import CheckpointError, load_strict, read_checkpoint, record_first_load, verify_sha256
 from h2r_base.errors import ConfigError, UnknownNameError
 
 
@@ -107,10 +107,12 @@ def make_from_card(card: Card, checkpoint: str | Path | None = None, *, device=N
             f"weights for '{card.name}' not found at {path}: put the file there (or set $H2R_WEIGHTS, or pass "
             f"checkpoint=...){hint}; source: {card.source}"
         )
-    digest = verify_sha256(path, card.sha256 or None, label=card.name)
+    digest = verify_sha256(path, card.sha256 or None, label=card.name, record=False)
     ckpt = read_checkpoint(path)
     state_dict = extract_state_dict(card.format, ckpt, convnet=card.convnet)
     model, encoder_cls, dim = build_network(card.architecture, card.arch_kwargs)
     load_strict(model, state_dict, source=f"{path} ({card.format} layout)")
+    if not card.sha256:
+        record_first_load(path, digest, label=card.name)
     return encoder_cls(card.name, model, input_size=card.input_size, dim=dim, mean=card.mean, std=card.std,
                        pooling=card.pooling, device=device, weights_sha256=digest, resize=card.resize)

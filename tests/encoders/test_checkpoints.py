@@ -5,6 +5,7 @@ transformers with ``load_state_dict(strict=True)``; broken files fail with the k
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import pickle
 from pathlib import Path
@@ -298,3 +299,35 @@ def test_vit_b_layouts_load_into_their_cards(tmp_path, layout, card):
     with torch.inference_mode():
         expected = ref.forward_features(_imagenet(imgs))[:, 0]
     torch.testing.assert_close(enc.encode(imgs), expected, rtol=1e-4, atol=1e-4)
+
+
+@pytest.mark.parametrize("suffix", [".pth", ".safetensors"])
+def test_a_truncated_checkpoint_is_one_line_exit_2(tmp_path, suffix, capsys):
+    """Half a weights file: the CLI names the file, says what is wrong in one line, exits 2."""
+    from h2r_eval.cli import main
+
+    gen = torch.Generator().manual_seed(9)
+    path, _ = _mae_file(tmp_path, "mae-encoder", SMALL, gen)
+    if suffix == ".safetensors":
+        from safetensors.torch import save_file
+
+        weights = {k: v.contiguous() for k, v in torch.load(path, weights_only=True)["model"].items()}
+        path = tmp_path / "mae.safetensors"
+        save_file(weights, path)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(CheckpointError, match=str(path)):
+        encoders.make(str(_vit_card(tmp_path, "mae")), checkpoint=path)
+    rc = main(["--encoder", "mae-ssv2", "--checkpoint", str(path), "--suite", "pusht",
+               "--preset", "smoke", "--results", str(tmp_path / "results"), "--no-progress"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and err.count("\n") == 0 and str(path) in err and "not a readable" in err
+    assert not (tmp_path / "results").exists()
+    # the damaged file's sha256 was not recorded as the reference (the whole file would be refused)
+    from encoders.checkpoints import sha256_registry_path
+
+    registry = sha256_registry_path()
+    assert not registry.exists() or str(path.resolve()) not in json.loads(registry.read_text())
+    if suffix == ".pth":
+        path.write_bytes(data)
+        assert encoders.make(str(_vit_card(tmp_path, "mae")), checkpoint=path).dim > 0
