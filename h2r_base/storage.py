@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from h2r_base.errors import H2RError
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -23,15 +27,32 @@ def h2r_home() -> Path:
 def atomic_write(path: Path, write) -> None:
     """Call ``write(file)`` on a temp file beside ``path``, then rename it over ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as err:
+        _raise_if_full(err, path)
+        raise
     try:
         with os.fdopen(fd, "wb") as f:
             write(f)
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600 files; give them the permissions open() would
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(err, OSError):
+            _raise_if_full(err, path)
         raise
+
+
+class DiskFullError(H2RError):
+    """No space left while writing a file (the file it would have replaced is untouched)."""
+
+
+def _raise_if_full(err: OSError, path: Path) -> None:
+    if err.errno in (errno.ENOSPC, errno.EDQUOT):
+        free = shutil.disk_usage(path.parent).free if path.parent.exists() else 0
+        raise DiskFullError(f"no space left writing {path} ({free / 2**20:.1f} MiB free); nothing was replaced: "
+                            "free space, or point $H2R_HOME / --results at another disk") from None
 
 
 def atomic_write_json(path: Path, obj: Any) -> None:

@@ -97,7 +97,14 @@ class RunRecord:
         self.id = run_id(config)
         self.path = Path(results_dir) / "runs" / f"{self.id}.json"
         if self.path.exists():
-            self.data = json.loads(self.path.read_text())
+            try:
+                self.data = json.loads(self.path.read_text())
+            except (json.JSONDecodeError, UnicodeDecodeError) as err:
+                raise ConfigError(f"result file {self.path} is not valid JSON ({err}); move it away to run the "
+                                  "cell again (nothing was changed)") from None
+            if not isinstance(self.data, dict) or not isinstance(self.data.get("results"), dict):
+                raise ConfigError(f"result file {self.path} has no 'results' object; move it away to run the "
+                                  "cell again (nothing was changed)")
         else:
             self.data = {
                 "schema_version": SCHEMA_VERSION,
