@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -133,6 +134,16 @@ def test_import_into_another_task_or_a_bad_file_exits_2(tmp_path):
     cmd[8] = LIFT
     out = subprocess.run(cmd, capture_output=True, text=True)
     assert out.returncode == 2 and "UR5e" in out.stderr
+    # a truncated download: one line naming the file, exit 2, the demo store untouched
+    data = path.read_bytes()
+    truncated = tmp_path / "truncated.hdf5"
+    truncated.write_bytes(data[: len(data) // 2])
+    cmd[6] = str(truncated)
+    home = tmp_path / "home"
+    out = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "H2R_HOME": str(home)})
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 2 and len(lines) == 1 and str(truncated) in lines[0], out.stderr
+    assert not (home / "demos").exists() or not any((home / "demos").rglob("*.npz"))
 
 
 def test_frames_are_robosuites_camera_observations_upright():
