@@ -131,34 +131,48 @@ run(RunRequest(encoder="random-vit-tiny", suite="cortexbench", policy="bc", pres
 """
 
 
-def test_a_cell_killed_mid_evaluation_resumes_without_redoing_or_losing_episodes(tmp_path):
+def _partial_episodes(results: Path) -> int:
+    for p in (results / "runs").glob("*.json"):
+        try:
+            cell = json.loads(p.read_text())["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]
+            return len(cell["episodes"]) if cell.get("partial") else 0
+        except (KeyError, ValueError):
+            return 0
+    return 0
+
+
+def test_a_run_killed_at_several_points_ends_with_every_episode_exactly_once(tmp_path):
+    """SIGKILL while recording demos, after one evaluation episode, then (resumed) after three: the
+    finished run has each of the 5 episodes once, the same as a run never killed."""
     script = tmp_path / "cell.py"
     script.write_text(textwrap.dedent(KILLABLE))
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    home = tmp_path / "home"
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "H2R_HOME": str(home)}
     killed, reference = tmp_path / "killed", tmp_path / "reference"
-    proc = subprocess.Popen([sys.executable, str(script), str(killed)], env=env, cwd=ROOT)
-    deadline, done = time.time() + 300, 0
-    while time.time() < deadline and proc.poll() is None:
-        for p in (killed / "runs").glob("*.json"):
-            try:
-                cell = json.loads(p.read_text())["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]
-                done = len(cell["episodes"]) if cell.get("partial") else 0
-            except (KeyError, ValueError):
-                done = 0
-        if 2 <= done < 5:
-            proc.send_signal(signal.SIGKILL)
-            break
-        time.sleep(0.02)
-    proc.wait()
-    assert proc.returncode == -signal.SIGKILL and 2 <= done < 5, (proc.returncode, done)
+    kill_points = [
+        ("recording demos", lambda: any((home / "demos").rglob("episode_*.npz"))),
+        ("after 1 episode", lambda: 1 <= _partial_episodes(killed) < 5),
+        ("after 3 episodes (resumed)", lambda: 3 <= _partial_episodes(killed) < 5),
+    ]
+    for name, reached in kill_points:
+        proc = subprocess.Popen([sys.executable, str(script), str(killed)], env=env, cwd=ROOT)
+        deadline = time.time() + 300
+        while time.time() < deadline and proc.poll() is None and not reached():
+            time.sleep(0.01)
+        hit = proc.poll() is None and reached()
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        assert hit and proc.returncode == -signal.SIGKILL, f"kill point '{name}' not reached"
     subprocess.run([sys.executable, str(script), str(killed)], env=env, cwd=ROOT, check=True)
-    subprocess.run([sys.executable, str(script), str(reference)], env=env, cwd=ROOT, check=True)
+    subprocess.run([sys.executable, str(script), str(reference)], env={**env, "H2R_HOME": str(tmp_path / "ref")},
+                   cwd=ROOT, check=True)
     (resumed,) = [json.loads(p.read_text()) for p in (killed / "runs").glob("*.json")]
     (straight,) = [json.loads(p.read_text()) for p in (reference / "runs").glob("*.json")]
     cell = resumed["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]
     assert "partial" not in cell and [e["seed"] for e in cell["episodes"]] == [100000 + i for i in range(5)]
     assert resumed["counters"]["eval_episodes"] == 5, "no finished episode run twice, none lost"
     assert cell["episodes"] == straight["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]["episodes"]
+    assert resumed["fingerprints"]["demos"] == straight["fingerprints"]["demos"], "the demos recorded across a kill"
 
 
 @pytest.mark.slow
