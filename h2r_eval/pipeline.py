@@ -294,5 +294,6 @@ def run(request: RunRequest) -> RunRecord:
             job.run_cell(plan, episodes, len(good), seed)
     job.record.data["complete"] = all(job.record.has(p.spec.env_id, s) for p in job.plans for s in seeds)
     job.record.time(total_s=time.perf_counter() - t_start)
+    job.record.note_peak_rss()
     job.record.save()
     return job.record

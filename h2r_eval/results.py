@@ -146,6 +146,14 @@ class RunRecord:
         for k, v in seconds.items():
             self.data["timings"][k] = round(self.data["timings"].get(k, 0.0) + float(v), 3)
 
+    def note_peak_rss(self) -> None:
+        """Record this process's peak resident memory (MiB) in ``resources``: the largest over resumes."""
+        import resource
+
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
+        res = self.data.setdefault("resources", {})
+        res["peak_rss_mib"] = round(max(res.get("peak_rss_mib", 0.0), peak), 1)
+
     def save(self) -> None:
         self.data["updated"] = now()
         atomic_write_json(self.path, self.data)

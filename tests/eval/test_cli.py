@@ -62,6 +62,7 @@ def test_smoke_run_end_to_end_and_cached_rerun(tmp_path, capsys):
     assert all({"seed", "success", "length", "physics_error", "subgoals"} <= set(e) for e in cell["episodes"])
     assert all(1 <= e["length"] <= 15 for e in cell["episodes"])
     assert data["counters"]["frames_encoded"] > 0
+    assert 100 < data["resources"]["peak_rss_mib"] < 16 * 1024, "the run records its peak memory"
     assert set(data["fingerprints"]) >= {"packages", "assets", "encoder", "demos"}
     assert data["fingerprints"]["packages"]["metaworld"] == "3.1.1"
     # A rerun with the results gone: demos and features come from the caches.
