@@ -92,9 +92,9 @@ def record_sha256(path: str | Path) -> str:
     return digest
 
 
-def verify_sha256(path: str | Path, expected: str | None, *, label: str, record: bool = True) -> str:
-    """Check ``path`` against the publisher's ``expected`` sha256, or against the first-load record
-    (made now if there is none and ``record``; else the caller records it once the file loaded).
+def verify_sha256(path: str | Path, expected: str | None, *, label: str) -> str:
+    """Check ``path`` against the publisher's ``expected`` sha256, or against the first-load record if
+    there is one (the caller makes that record with :func:`record_first_load` once the file loaded).
 
     Returns:
         The file's sha256.
@@ -109,8 +109,6 @@ def verify_sha256(path: str | Path, expected: str | None, *, label: str, record:
     key = str(path.resolve())
     if key in known and known[key] != digest:
         raise CheckpointError(f"{path}: sha256 {digest} differs from the {known[key]} recorded at its first load")
-    if key not in known and record:
-        record_first_load(path, digest, label=label)
     return digest
 
 

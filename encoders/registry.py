@@ -107,7 +107,7 @@ def make_from_card(card: Card, checkpoint: str | Path | None = None, *, device=N
             f"weights for '{card.name}' not found at {path}: put the file there (or set $H2R_WEIGHTS, or pass "
             f"checkpoint=...){hint}; source: {card.source}"
         )
-    digest = verify_sha256(path, card.sha256 or None, label=card.name, record=False)
+    digest = verify_sha256(path, card.sha256 or None, label=card.name)
     ckpt = read_checkpoint(path)
     state_dict = extract_state_dict(card.format, ckpt, convnet=card.convnet)
     model, encoder_cls, dim = build_network(card.architecture, card.arch_kwargs)

@@ -68,7 +68,7 @@ class CortexBenchEnv(H2REnv):
         self._build_spaces(4, agent_pos_space, state_space)
 
         self._scene_lighting = SceneLighting(mw.model, mw.data)
-        self._cameras = MujocoCameras(mw.model, self.image_size, flip=_FLIPPED) if self.draws_pixels else None
+        self._cameras = MujocoCameras(mw.model, self.image_size, flip=_FLIPPED)  # its GL context: at the first frame
         self._state = np.zeros(low.shape, np.float32)
         self._warning_counts = mw.data.warning.number  # a live view of MuJoCo's warning counters
         self._warnings_at_reset = 0
@@ -110,8 +110,6 @@ class CortexBenchEnv(H2REnv):
         return self._contract_info(info)
 
     def _render_camera(self, camera: str) -> np.ndarray:
-        if self._cameras is None:
-            self._cameras = MujocoCameras(self._mw.model, self.image_size, flip=_FLIPPED)
         return self._cameras.render(self._mw.data, camera)
 
     def _agent_pos(self) -> np.ndarray:
@@ -130,7 +128,5 @@ class CortexBenchEnv(H2REnv):
         return self._mw
 
     def close(self) -> None:
-        if self._cameras is not None:
-            self._cameras.close()
-            self._cameras = None
+        self._cameras.close()
         self._mw.close()

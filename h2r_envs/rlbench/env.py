@@ -112,8 +112,8 @@ class RLBenchEnv(H2REnv):
                                      horizon=10**6, **kwargs)
             self._obs = self._rs.reset()
         self._model, self._data = self._rs.sim.model._model, self._rs.sim.data._data
-        self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS) \
-            if self.draws_pixels else None
+        # its GL context is made by the first frame, in the process that draws it
+        self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
         self._scene_lighting = SceneLighting(self._model, self._data)
         self._site = self._rs.robots[0].eef_site_id["right"]
         self._touched, self._n_actions, self._last_steps = False, 0, 0
@@ -148,8 +148,7 @@ class RLBenchEnv(H2REnv):
         rs.place(TABLE_OFFSET + np.array([xy[0], xy[1], 0.0]), float(rng.uniform(-t.yaw_range, t.yaw_range)))
         rs.sim.forward()
         self._obs = rs._get_observations(force_update=True)
-        if self._cameras is not None:
-            self._cameras.refresh()
+        self._cameras.refresh()
         self._touched, self._n_actions, self._last_steps = False, 0, 0
 
     def _control_step(self, action: np.ndarray) -> None:
@@ -192,8 +191,6 @@ class RLBenchEnv(H2REnv):
                 "keyframe_steps": self._last_steps}
 
     def _render_camera(self, camera: str) -> np.ndarray:
-        if self._cameras is None:  # made lazily, in the process that renders
-            self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
         return self._cameras.render(self._data, MUJOCO_CAMERA[camera])
 
     def _agent_pos(self) -> np.ndarray:
@@ -214,7 +211,5 @@ class RLBenchEnv(H2REnv):
         return self._state_vector()
 
     def close(self) -> None:
-        if self._cameras is not None:
-            self._cameras.close()
-            self._cameras = None
+        self._cameras.close()
         self._rs.close()
