@@ -8,6 +8,7 @@ the policy, evaluates it on the shared evaluation seeds and saves the cell.
 
 from __future__ import annotations
 
+import os
 import shutil
 import time
 from dataclasses import dataclass, field
@@ -26,8 +27,11 @@ from h2r_eval.features import FeatureCache
 from h2r_eval.policies import get_policy, load_actor
 from h2r_eval.policies.base import CARD_FILE, Actor, PolicyConfig, PolicySpec, TrainContext
 from h2r_eval.presets import Preset
-from h2r_eval.results import RESULTS_DIR, RunRecord, asset_hash, package_versions
+from h2r_eval.results import RESULTS_DIR, RunRecord, asset_hash, machine, package_versions
 from h2r_eval.rollout import EvalSettings, eval_seeds, evaluate
+
+#: ``RunRequest.demos`` for demos recorded by each task's expert.
+EXPERT = "expert"
 
 
 @dataclass
@@ -58,6 +62,11 @@ class RunRequest:
     demo_store: DemoStore = field(default_factory=DemoStore)
     feature_cache: FeatureCache = field(default_factory=FeatureCache)
     progress: bool = True
+    demos: str = EXPERT
+    """Where the training demos come from: ``expert`` (recorded by the task's expert) or
+    ``FORMAT:PATH``, a file imported into the demo store (``robomimic:low_dim.hdf5``; one task)."""
+    source: dict[str, Any] | None = field(default=None, init=False, repr=False)
+    """Set by :meth:`validate`: what the imported file is (``None`` for expert demos)."""
 
     def specs(self) -> list[TaskSpec]:
         return suite_specs(self.suite, self.tasks)
@@ -98,9 +107,39 @@ class RunRequest:
         seeds = self.seeds()
         if not seeds or any(s < 0 for s in seeds):
             raise ConfigError(f"training seeds must be non-negative integers, got {list(seeds)}")
+        self.source = describe_source(self)
 
 
 _NO_DEFAULT = object()
+
+
+def imported_source(request: RunRequest) -> tuple[str, Path] | None:
+    """``(format, path)`` of a ``--demos FORMAT:PATH`` request, ``None`` for expert demos."""
+    if request.demos == EXPERT:
+        return None
+    fmt, sep, path = request.demos.partition(":")
+    if not sep or not fmt or not path:
+        raise ConfigError(f"demos must be 'expert' or FORMAT:PATH (e.g. robomimic:demo.hdf5), got '{request.demos}'")
+    return fmt, Path(path)
+
+
+def describe_source(request: RunRequest) -> dict[str, Any] | None:
+    """What an imported demo file is (:func:`importer(fmt).describe`), checked against the run's one task."""
+    from h2r_eval.importers import importer
+
+    source = imported_source(request)
+    if source is None:
+        return None
+    fmt, path = source
+    module = importer(fmt)
+    specs = request.specs()
+    if len(specs) != 1:
+        raise ConfigError(f"--demos {request.demos}: a demo file holds one task's demos; choose it with --tasks "
+                          f"(the run has {len(specs)}: {', '.join(s.task for s in specs)})")
+    if request.demo_lighting != "default" or request.env_options:
+        raise ConfigError("imported demos are re-rendered at the default lighting and env options; drop "
+                          "--demo-lighting / --env-option, or train on expert demos")
+    return {**module.describe(path, specs[0].env_id), "path": str(path)}
 
 
 @dataclass
@@ -149,8 +188,10 @@ class Run:
 
     def _plan(self, spec: TaskSpec) -> TaskPlan:
         preset = self.request.preset.for_task(spec)
+        source = self.request.source
+        n_demos = preset.n_demos if source is None else min(preset.n_demos, source["demos"])
         return TaskPlan(spec, preset, self.request.policy_config(spec), tuple(self.request.cameras or spec.default_cameras),
-                        eval_seeds(preset.n_eval_episodes), list(range(preset.n_demos)))
+                        eval_seeds(preset.n_eval_episodes), list(range(n_demos)))
 
     def _config(self) -> dict[str, Any]:
         """What the result file's id hashes: everything the numbers depend on."""
@@ -176,18 +217,32 @@ class Run:
             "policy_settings": {k: p.policy_config.as_dict() for k, p in by_task.items()},
             "eval_seeds": {k: p.eval_seeds for k, p in by_task.items()},
             "demo_seeds": {k: p.demo_seeds for k, p in by_task.items()},
+            # only for imported demos, so that expert runs keep their ids: the file by its content
+            **({"demo_source": {k: f"{r.source['format']}:{r.source['sha256']}" for k in by_task}}
+               if r.source is not None else {}),
         }
 
     # --- the steps ---------------------------------------------------------------------------------
     def demos(self, plan: TaskPlan) -> tuple[DemoSet, list[int]]:
         """Record (or reuse) the task's expert demos; returns them and the seeds the expert solved."""
         t0 = time.perf_counter()
-        demos, expert_steps = self.request.demo_store.record(
-            plan.spec.env_id, plan.demo_seeds, cameras=plan.cameras, image_size=plan.preset.image_size,
-            lighting=self.request.demo_lighting, env_options=self.request.env_options, progress=self.request.progress)
+        r, source = self.request, self.request.source
+        if source is None:
+            demos, expert_steps = r.demo_store.record(
+                plan.spec.env_id, plan.demo_seeds, cameras=plan.cameras, image_size=plan.preset.image_size,
+                lighting=r.demo_lighting, env_options=r.env_options, progress=r.progress)
+        else:
+            from h2r_eval.importers import importer
+
+            demos, _ = importer(source["format"]).import_file(
+                source["path"], plan.spec.env_id, cameras=plan.cameras, image_size=plan.preset.image_size,
+                store=r.demo_store, n=len(plan.demo_seeds), progress=r.progress)
+            expert_steps = 0
+            self.record.data["fingerprints"].setdefault("demo_source", {})[plan.spec.env_id] = dict(source)
         good = demos.successful_seeds()
         if not good:
-            raise ConfigError(f"the expert of {plan.spec.env_id} succeeded on none of the demo seeds")
+            made_by = f"the expert of {plan.spec.env_id}" if source is None else f"{r.demos} (first {len(plan.demo_seeds)})"
+            raise ConfigError(f"{made_by}: none of the demos succeeded; nothing to train on")
         self.record.count(expert_steps=expert_steps)
         self.record.data["fingerprints"].setdefault("demos", {})[plan.spec.env_id] = demos.fingerprint
         self.record.data["fingerprints"].setdefault("demo_keys", {})[plan.spec.env_id] = demos.directory.name
@@ -252,7 +307,9 @@ class Run:
             actor, checkpoints = self.train(plan, episodes, seed)  # the same policy as before a kill
             actor.save(policy_dir)
             cell = {"partial": True, "episodes": (cell or {}).get("episodes", []), "demos_used": n_demos,
-                    "final_train_loss": actor.losses[-1] if actor.losses else None, "checkpoints": checkpoints}
+                    "final_train_loss": actor.losses[-1] if actor.losses else None,
+                    "gradient_steps": actor.gradient_steps, "checkpoints": checkpoints,
+                    "machine": machine()}
             self.record.add_cell(env_id, seed, cell)
             self.record.save()
         t1 = time.perf_counter()
@@ -262,6 +319,8 @@ class Run:
         cell.update(success_rate=_rate(result.episodes), episodes=result.episodes,
                     timings={"train_s": round(t1 - t0, 3), "eval_s": round(t2 - t1, 3), **result.timings.as_dict()})
         cell.pop("partial")
+        if cell.get("machine") != machine():  # resumed elsewhere: the evaluation ran on another machine
+            cell["eval_machine"] = machine()
         if not cell.get("checkpoints"):
             cell.pop("checkpoints", None)
         self.record.count(eval_frames_encoded=result.frames_encoded)
@@ -277,9 +336,21 @@ def _rate(episodes: list[dict]) -> float:
     return float(np.mean([e["success"] for e in episodes])) if episodes else 0.0
 
 
+def deterministic_torch() -> None:
+    """Make torch refuse (warn about) nondeterministic kernels; recorded per cell (``machine``).
+
+    On a CPU torch's kernels are deterministic already for a fixed thread count and instruction set;
+    this makes the rare exception (and every CUDA one) visible instead of silent."""
+    import torch
+
+    os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")  # what cuBLAS needs to be deterministic
+    torch.use_deterministic_algorithms(True, warn_only=True)
+
+
 def run(request: RunRequest) -> RunRecord:
     """Run (or resume) one benchmark run and return its record, already saved."""
     t_start = time.perf_counter()
+    deterministic_torch()
     job = Run(request)
     seeds = request.seeds()
     if not all(job.record.has(p.spec.env_id, s) for p in job.plans for s in seeds):

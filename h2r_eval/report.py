@@ -19,7 +19,7 @@ from h2r_base.errors import ConfigError
 from h2r_base.storage import atomic_write_text, config_hash
 from h2r_envs.specs import get_spec
 from h2r_eval.results import RESULTS_DIR, finished_cells, load_runs, task_outcomes
-from h2r_eval.stats import iqm, stratified_bootstrap, wilson_interval
+from h2r_eval.stats import PairedResult, iqm, mcnemar_exact, sign_flip_test, stratified_bootstrap, wilson_interval
 
 MARK = "‡"
 
@@ -65,6 +65,9 @@ def protocol(run: dict[str, Any]) -> str:
         parts.append(f"eval light {cfg['lighting']}")
     if cfg.get("demo_lighting", "default") != "default":
         parts.append(f"demo light {cfg['demo_lighting']}")
+    for source in dict.fromkeys(cfg.get("demo_source", {}).values()):
+        fmt, _, sha = source.partition(":")
+        parts.append(f"demos {fmt}:{sha[:8]}")
     for k, v in sorted(cfg.get("env_options", {}).items()):
         parts.append(DEMO_WORDS.get((k, v), f"{k}={v}"))
     defaults = get_policy(cfg["policy"]).config().as_dict()
@@ -117,6 +120,84 @@ def markdown_table(runs: list[dict[str, Any]], marked: set[str] = frozenset()) -
         lines.append(f"| {cfg['encoder']}{mark} | {cfg['policy']} | {cfg['preset']} | {protocol(r)} | "
                      + " | ".join(cells) + f" | {agg_text} | {'/'.join(str(c) for c in sorted(counts))} |")
     return "\n".join(lines)
+
+
+def paired_episodes(run: dict[str, Any], env_id: str) -> dict[tuple[int, int], dict[str, Any]]:
+    """A run's finished episodes of one task by (training seed, evaluation seed): what pairs with another run."""
+    return {(int(seed), e["seed"]): e for seed, cell in finished_cells(run, env_id).items() for e in cell["episodes"]}
+
+
+def paired_comparison(a: dict[str, Any], b: dict[str, Any]) -> dict[str, PairedResult | None]:
+    """B - A per shared task and ``"pooled"`` over them, on the episodes both runs ran.
+
+    Success is compared by exact McNemar on the discordant pairs; pooled, every task's pairs count
+    together (each discordant pair is a coin flip under the null, whichever task it comes from). A
+    suite whose every task declares a metric (PushT's score) is compared on that metric by the paired
+    sign-flip test instead, per task and pooled.
+    """
+    tasks = [t for t in a["config"]["tasks"] if t in b["config"]["tasks"]]
+    by_metric = bool(tasks) and all(get_spec(t).metrics for t in tasks)
+    out: dict[str, PairedResult | None] = {}
+    pooled_a, pooled_b = [], []
+    for t in tasks:
+        ea, eb = paired_episodes(a, t), paired_episodes(b, t)
+        shared = sorted(set(ea) & set(eb))
+        if not shared:
+            out[t] = None
+            continue
+        if by_metric:
+            m = get_spec(t).metrics[0].name
+            va, vb = [ea[k][m] for k in shared], [eb[k][m] for k in shared]
+            out[t] = sign_flip_test(va, vb)
+        else:
+            va, vb = [bool(ea[k]["success"]) for k in shared], [bool(eb[k]["success"]) for k in shared]
+            out[t] = mcnemar_exact(va, vb)
+        pooled_a += va
+        pooled_b += vb
+    if pooled_a:
+        out["pooled"] = (sign_flip_test if by_metric else mcnemar_exact)(pooled_a, pooled_b)
+    return out
+
+
+def paired_text(result: PairedResult | None) -> str:
+    """``"+25.0 (p 0.031; 0 vs 3)"``: B - A in points (success) or units (a score), its p and the discordant pairs."""
+    if result is None:
+        return "–"
+    if result.test == "exact McNemar":
+        return f"{100 * result.difference:+.1f} (p {result.p_value:.2g}; {result.a_only} vs {result.b_only})"
+    return f"{result.difference:+.3f} (p {result.p_value:.2g})"
+
+
+def comparison_table(runs: list[dict[str, Any]]) -> str:
+    """Every pair of runs (earlier row as B, later as A) compared episode by episode: :func:`paired_comparison`.
+
+    Returns ``""`` for fewer than two runs."""
+    if len(runs) < 2:
+        return ""
+    tasks = list(dict.fromkeys(t for r in runs for t in r["config"]["tasks"]))
+    lines = ["| B − A | " + " | ".join(get_spec(t).task for t in tasks) + " | pooled |", "|" + "---|" * (len(tasks) + 2)]
+    tests = set()
+    for i, b in enumerate(runs):
+        for a in runs[i + 1:]:
+            result = paired_comparison(a, b)
+            tests |= {r.test for r in result.values() if r is not None}
+            lines.append(f"| {_row_name(b, runs)} − {_row_name(a, runs)} | "
+                         + " | ".join(paired_text(result.get(t)) for t in tasks) + f" | {paired_text(result.get('pooled'))} |")
+    how = ("success in points with exact McNemar p and the discordant pairs (only A, only B)"
+           if "exact McNemar" in tests else "")
+    if "paired sign-flip permutation" in tests:
+        how += ("; " if how else "") + "the task's score, paired sign-flip permutation p"
+    return "\n".join([*lines, "", f"Paired on shared (training seed, evaluation seed) episodes: {how}. "
+                      "p < 0.01 pooled is what the validity protocol asks of a benchmark that tells two encoders apart."])
+
+
+def _row_name(run: dict[str, Any], runs: list[dict[str, Any]]) -> str:
+    """The encoder, with the policy and preset where the runs do not share them."""
+    name = run["config"]["encoder"]
+    for key in ("policy", "preset"):
+        if len({r["config"][key] for r in runs}) > 1:
+            name += f" {run['config'][key]}"
+    return name
 
 
 def leaderboard_key(run: dict[str, Any]) -> str:

@@ -13,6 +13,8 @@ import datetime as _dt
 import hashlib
 import importlib.util
 import json
+import os
+import platform
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
@@ -83,6 +85,36 @@ def _hash_assets(assets: tuple[str, ...]) -> str:
                 h.update(str(p.relative_to(root) if root.is_dir() else p.name).encode())
                 h.update(p.read_bytes())
     return h.hexdigest()
+
+
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``; :func:`platform.processor` elsewhere)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.partition(":")[2].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def machine() -> dict[str, Any]:
+    """What a cell's floating-point results depend on beside the pinned stack: CPU, kernels, threads.
+
+    torch picks its CPU kernels by the instruction set it finds (``cpu_capability``: AVX2, AVX512,
+    ...), and the number of threads changes the order of its reductions; both change the last bits of
+    a float, which training can amplify into another policy."""
+    import torch
+
+    return {
+        "cpu_model": cpu_model(),
+        "cpus": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count(),
+        "torch_threads": torch.get_num_threads(),
+        "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
+        "torch_deterministic_algorithms": torch.are_deterministic_algorithms_enabled(),
+        "cuda": torch.cuda.is_available(),
+        "mujoco_gl": os.environ.get("MUJOCO_GL", ""),
+    }
 
 
 def run_id(config: dict[str, Any]) -> str:

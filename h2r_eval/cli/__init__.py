@@ -2,13 +2,14 @@
 
     h2r-eval --encoder E[,E2,...] --suite S --policy P [--tasks T ...] [--seeds 0,1,2] [--preset quick]
              [--mode frozen|finetune] [--inputs pooled|tokens] [--temporal-ensemble C]
-             [--option KEY=VALUE ...] [--save-policies DIR]
+             [--option KEY=VALUE ...] [--save-policies DIR] [--demos expert|FORMAT:PATH]
     h2r-eval demos record --suite S [--tasks T ...] [--n N] [--preset P]
     h2r-eval demos export --suite S --tasks T [--n N] --to DIR
     h2r-eval demos import FORMAT FILE --env ID [--cameras C] [--image-size 84]
     h2r-eval table ID [--preset P] [--rows R,...] [--policy P] [--stand-in [ROW=]E] [--format text|markdown|latex|csv|json]
                       [--select final|max] [--allow-mismatch] [--no-run]
     h2r-eval table --list
+    h2r-eval validate --suite S [--policy P] [--preset quick] [--encoders E,...] [--out FILE]
     h2r-eval report [--allow-mismatch]
     h2r-eval submit RESULT.json
     h2r-eval envs [--suite S] [--tag T] [--episodes 20]
@@ -100,6 +101,10 @@ def _add_run(sub) -> None:
                           "every control step (dense); the same as --env-option action_mode=keyframe|delta")
     run.add_argument("--eval-every", type=_positive, metavar="EPOCHS",
                      help="also evaluate every EPOCHS epochs (for max-over-training; the final checkpoint is the default)")
+    run.add_argument("--demos", default="expert", metavar="SOURCE",
+                     help="training demos: expert (default: recorded by each task's expert) or FORMAT:PATH, a file "
+                          "imported into the demo store, e.g. robomimic:lift/ph/low_dim.hdf5 (one task; the first "
+                          "n_demos of the preset)")
     run.add_argument("--no-end-on-success", action="store_true", help="run episodes to the step limit")
     run.add_argument("--results", type=Path, default=Path("results"), help="results directory (default: results)")
     run.add_argument("--mode", help="policy option 'mode': frozen (cached encoder outputs) | finetune (dp, act)")
@@ -174,12 +179,26 @@ def _add_table(sub) -> None:
     tab.add_argument("--no-progress", action="store_true")
 
 
+def _add_validate(sub) -> None:
+    val = sub.add_parser("validate", help="can this suite and preset tell encoders apart? oracle vs random vs default")
+    val.add_argument("--policy", default="bc", help="policy name (default: bc)")
+    val.add_argument("--encoders", type=_csv_list, default=None, metavar="E,E2,...",
+                     help="the protocol's encoders (default: oracle-state,random-vit-tiny,sim-mae-tiny)")
+    val.add_argument("--option", type=_option, action="append", default=[], metavar="KEY=VALUE",
+                     help="a policy setting for every encoder's run, e.g. --option epochs=50")
+    val.add_argument("--demo-density", choices=("sparse", "dense"), help="RLBench: keyframe or dense demos")
+    val.add_argument("--results", type=Path, default=Path("results"), help="results directory (default: results)")
+    val.add_argument("--out", type=Path, help="also write the Markdown report to this file")
+    _add_common(val, suite_required=True)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="h2r-eval", description="Score frozen visual encoders on the H2R paper's protocol.")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
     _add_run(sub)
     _add_demos(sub)
     _add_table(sub)
+    _add_validate(sub)
     rep = sub.add_parser("report", help="write results/LEADERBOARD.md and results/leaderboard.html")
     rep.add_argument("--results", type=Path, default=Path("results"))
     rep.add_argument("--allow-mismatch", action="store_true", help="show runs with different fingerprints, marked")
@@ -233,7 +252,7 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into `head` and the like
         sys.stderr.close()
         return 0
-    if args.command in ("run", "demos", "pretrain"):
+    if args.command in ("run", "demos", "pretrain", "validate"):
         print(f"[h2r-eval] wall time {time.perf_counter() - t0:.1f} s")
     return rc
 

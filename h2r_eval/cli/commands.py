@@ -23,13 +23,9 @@ def policy_options(args) -> dict:
 DEMO_DENSITY = {"sparse": "keyframe", "dense": "delta"}
 
 
-def cmd_run(args) -> int:
-    from h2r_eval.pipeline import RunRequest, run
-    from h2r_eval.presets import get_preset
-    from h2r_eval.report import markdown_table, write_leaderboard
-
-    preset = get_preset(args.preset)
-    env_options = dict(args.env_option)
+def _env_options(args) -> dict:
+    """``--env-option`` pairs with ``--demo-density`` turned into the action mode it means."""
+    env_options = dict(getattr(args, "env_option", []))
     if args.demo_density:
         from h2r_envs.core import env_option_names
         from h2r_envs.specs import suite_specs
@@ -40,6 +36,16 @@ def cmd_run(args) -> int:
             raise ConfigError(f"--demo-density applies to suites with keyframe and dense demos (rlbench), "
                               f"not {args.suite}")
         env_options["action_mode"] = DEMO_DENSITY[args.demo_density]
+    return env_options
+
+
+def cmd_run(args) -> int:
+    from h2r_eval.pipeline import RunRequest, run
+    from h2r_eval.presets import get_preset
+    from h2r_eval.report import comparison_table, markdown_table, write_leaderboard
+
+    preset = get_preset(args.preset)
+    env_options = _env_options(args)
     requests = [
         RunRequest(encoder=e, suite=args.suite, policy=args.policy, preset=preset, tasks=_split_tasks(args.tasks),
                    train_seeds=tuple(args.seeds) if args.seeds else None,
@@ -47,7 +53,7 @@ def cmd_run(args) -> int:
                    demo_lighting=args.demo_lighting, env_options=env_options,
                    end_on_success=not args.no_end_on_success, checkpoint=args.checkpoint,
                    policy_options=policy_options(args), eval_every=args.eval_every, save_policies=args.save_policies,
-                   results_dir=args.results, progress=not args.no_progress)
+                   results_dir=args.results, progress=not args.no_progress, demos=args.demos)
         for e in args.encoder
     ]
     for r in requests:  # every name is checked before any work starts
@@ -63,8 +69,36 @@ def cmd_run(args) -> int:
         records.append(rec.data)
     print()
     print(markdown_table(records))
+    if len(records) > 1:
+        print()
+        print(comparison_table(records))
     paths = write_leaderboard(args.results, allow_mismatch=True)  # a run never fails on older runs' fingerprints
     print(f"\n[h2r-eval] leaderboard: {', '.join(map(str, paths))}")
+    return 0
+
+
+def cmd_validate(args) -> int:
+    import json
+    import shlex
+
+    from h2r_base.storage import atomic_write_text
+    from h2r_eval.presets import get_preset
+    from h2r_eval.validate import ENCODERS, validate, validity_markdown
+
+    result = validate(args.suite, preset=get_preset(args.preset), policy=args.policy, tasks=_split_tasks(args.tasks),
+                      encoders=tuple(args.encoders or ENCODERS), results_dir=args.results,
+                      policy_options=dict(args.option), env_options=_env_options(args), progress=not args.no_progress)
+    command = ["h2r-eval", "validate", "--suite", args.suite, "--policy", args.policy, "--preset", args.preset]
+    command += ["--tasks", *args.tasks] if args.tasks else []
+    command += ["--encoders", ",".join(args.encoders)] if args.encoders else []
+    command += ["--demo-density", args.demo_density] if args.demo_density else []
+    command += [a for k, v in args.option for a in ("--option", f"{k}={json.dumps(v)}")]
+    text = validity_markdown(result, " ".join(map(shlex.quote, command)))
+    print()
+    print(text)
+    if args.out is not None:
+        atomic_write_text(args.out, text)
+        print(f"[h2r-eval] wrote {args.out}")
     return 0
 
 
@@ -241,4 +275,5 @@ def cmd_submit(args) -> int:
 
 
 COMMANDS = {"doctor": cmd_doctor, "run": cmd_run, "demos": cmd_demos, "table": cmd_table, "report": cmd_report, "submit": cmd_submit,
-            "envs": cmd_envs, "encoders": cmd_encoders, "policies": cmd_policies, "pretrain": cmd_pretrain}
+            "envs": cmd_envs, "encoders": cmd_encoders, "policies": cmd_policies, "pretrain": cmd_pretrain,
+            "validate": cmd_validate}

@@ -1,9 +1,11 @@
 """Importing demonstrations recorded elsewhere into the demo store, one module per file format.
 
 Each module of this package names its ``FORMAT`` and implements
-``import_file(path, env_id, *, cameras=None, image_size=None, store=None, progress=True)
--> (DemoSet, [report, ...])``; a task accepts a format when its spec lists it in ``datasets``.
-Adding a format is one new module here.
+``import_file(path, env_id, *, cameras=None, image_size=None, store=None, n=None, progress=True)
+-> (DemoSet, [report, ...])`` (the first ``n`` demos; those imported before are kept) and
+``describe(path, env_id) -> {"format", "sha256", "demos"}`` (checks the file against the task without
+importing; what ``h2r-eval --demos FORMAT:PATH`` records). A task accepts a format when its spec lists
+it in ``datasets``. Adding a format is one new module here.
 """
 
 from __future__ import annotations

@@ -51,35 +51,22 @@ def _demo_names(data) -> list[str]:
     return sorted(names, key=lambda k: int(k.split("_", 1)[1]) if k.split("_", 1)[1].isdigit() else k)
 
 
-def import_file(path: str | Path, env_id: str, *, cameras: tuple[str, ...] | None = None,
-                image_size: int | None = None, store: DemoStore | None = None,
-                progress: bool = True) -> tuple[DemoSet, list[DemoReport]]:
-    """Import a robomimic HDF5 file into the demo store for ``env_id``; see the module docstring.
-
-    Raises:
-        ConfigError: the file is missing or not in robomimic's layout, or was recorded for another
-            task, robot or controller.
-    """
-    import gymnasium as gym
+def _open(path: Path, spec):
+    """The open HDF5 file, its ``env_args`` (checked against the task) and its demo names."""
     import h5py
 
     from h2r_envs.robomimic.robosuite_setup import check_env_args
 
-    spec = get_spec(env_id)
     if FORMAT not in spec.datasets:
         importable = [s.env_id for s in all_specs() if FORMAT in s.datasets]
-        raise ConfigError(f"robomimic files import into {', '.join(importable)}, not {env_id}")
-    path = Path(path)
+        raise ConfigError(f"robomimic files import into {', '.join(importable)}, not {spec.env_id}")
     if not path.is_file():
         raise ConfigError(f"no such file: {path}")
-    cameras = tuple(cameras or spec.default_cameras)
-    image_size = int(image_size or 84)
-    store = store or DemoStore()
     try:
         f = h5py.File(path, "r")
     except OSError as e:
         raise ConfigError(f"{path} is not an HDF5 file ({e})") from None
-    with f:
+    try:
         if "data" not in f or "env_args" not in f["data"].attrs:
             raise ConfigError(f"{path} is not in robomimic's layout (no data group with env_args)")
         env_args = json.loads(f["data"].attrs["env_args"])
@@ -87,19 +74,66 @@ def import_file(path: str | Path, env_id: str, *, cameras: tuple[str, ...] | Non
         names = _demo_names(f["data"])
         if not names:
             raise ConfigError(f"{path} holds no demo_* groups")
+    except BaseException:
+        f.close()
+        raise
+    return f, env_args, names
+
+
+def describe(path: str | Path, env_id: str) -> dict:
+    """What a run trained on this file records: ``{"format", "sha256", "demos"}`` (its demo count).
+
+    Raises:
+        ConfigError: as :func:`import_file`, before anything is imported.
+    """
+    path = Path(path)
+    f, _, names = _open(path, get_spec(env_id))
+    f.close()
+    return {"format": FORMAT, "sha256": file_sha256(path), "demos": len(names)}
+
+
+def import_file(path: str | Path, env_id: str, *, cameras: tuple[str, ...] | None = None,
+                image_size: int | None = None, store: DemoStore | None = None, n: int | None = None,
+                progress: bool = True) -> tuple[DemoSet, list[DemoReport]]:
+    """Import a robomimic HDF5 file (its first ``n`` demos) into the demo store for ``env_id``; see the
+    module docstring. Demos already imported at these settings are kept, not re-rendered.
+
+    Raises:
+        ConfigError: the file is missing or not in robomimic's layout, or was recorded for another
+            task, robot or controller.
+    """
+    import gymnasium as gym
+
+    spec = get_spec(env_id)
+    path = Path(path)
+    cameras = tuple(cameras or spec.default_cameras)
+    image_size = int(image_size or 84)
+    store = store or DemoStore()
+    f, env_args, names = _open(path, spec)
+    with f:
+        names = names[:n] if n is not None else names
         sha = file_sha256(path)
         meta = store.meta(env_id, cameras, image_size, "default", f"robomimic-import/{sha[:16]}",
                           source={"format": FORMAT, "sha256": sha, "env_version": env_args.get("env_version")})
         demo_set = store.open(meta, list(range(len(names))))
         reports = []
-        env = gym.make(env_id, cameras=cameras, image_size=image_size)
-        try:
-            for seed, name in enumerate(progress_bar(names, desc=f"import {path.name}", unit="demo", enabled=progress)):
-                episode, report = _import_demo(env.unwrapped, f["data"][name], name, seed)
-                demo_set.write(seed, episode, source_demo=name, max_drift=report.max_drift)
-                reports.append(report)
-        finally:
-            env.close()
+        todo = [(seed, name) for seed, name in enumerate(names) if str(seed) not in demo_set.index]
+        if todo:
+            env = gym.make(env_id, cameras=cameras, image_size=image_size)
+            try:
+                for seed, name in progress_bar(todo, desc=f"import {path.name}", unit="demo", enabled=progress):
+                    episode, report = _import_demo(env.unwrapped, f["data"][name], name, seed)
+                    demo_set.write(seed, episode, source_demo=name, max_drift=report.max_drift,
+                                   final_drift=report.final_drift)
+                    reports.append(report)
+            finally:
+                env.close()
+    done = {r.name for r in reports}
+    for seed, name in enumerate(names):  # the ones imported before, from their index entries
+        if name not in done:
+            entry = demo_set.index[str(seed)]
+            reports.insert(seed, DemoReport(name, entry["length"], entry["success"], entry.get("max_drift", 0.0),
+                                            entry.get("final_drift", 0.0)))
     return demo_set, reports
 
 

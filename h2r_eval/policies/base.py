@@ -80,10 +80,12 @@ class Actor(ABC):
     Attributes:
         reads: One of :data:`INPUT_KINDS`: what :meth:`act` receives as ``obs``.
         losses: Mean training loss of every epoch (empty for a loaded actor).
+        gradient_steps: Optimiser steps its training took (``None``: not counted, or loaded).
     """
 
     reads: str = "features"
     losses: list[float]
+    gradient_steps: int | None = None
 
     @abstractmethod
     def reset(self, n: int) -> None:

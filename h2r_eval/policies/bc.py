@@ -20,7 +20,7 @@ from torch import nn
 from h2r_base.errors import ConfigError
 from h2r_eval.policies import register_policy
 from h2r_eval.policies.base import Actor, PolicyConfig, PolicySpec, TrainContext, write_card
-from h2r_eval.policies.training import run_epochs
+from h2r_eval.policies.training import gradient_steps, run_epochs
 
 WEIGHTS_FILE = "model.safetensors"
 
@@ -180,7 +180,10 @@ def _train(episodes: list[dict], config: BCConfig, seed: int, context: TrainCont
 
     policy, losses = train_bc(episodes, config, seed=seed, progress=context.progress, desc=context.desc,
                               every=context.checkpoint_every, on_checkpoint=on_checkpoint)
-    return BCActor(policy, config, losses=losses, card=card)
+    actor = BCActor(policy, config, losses=losses, card=card)
+    actor.gradient_steps = gradient_steps(sum(len(e["actions"]) for e in episodes), epochs=config.epochs,
+                                          batch_size=config.batch_size, min_batch=2)
+    return actor
 
 
 def _load(path: Path, card: dict, encoder=None) -> BCActor:

@@ -34,7 +34,7 @@ from h2r_base.errors import ConfigError
 from h2r_eval.policies.base import Actor, PolicyConfig, PolicySpec, TrainContext, write_card
 from h2r_eval.policies.lerobot_modules import frames_to_float, tokens_to_grid
 from h2r_eval.policies.sample_windows import TrainingFrames, demo_norms
-from h2r_eval.policies.training import Standardiser, run_epochs
+from h2r_eval.policies.training import Standardiser, gradient_steps, run_epochs
 
 MODES = ("frozen", "finetune")
 INPUTS = ("pooled", "tokens")
@@ -228,7 +228,9 @@ def train_chunked(name: str, episodes: list[dict], cfg: ChunkedConfig, seed: int
                             progress=context.progress, desc=context.desc, every=context.checkpoint_every,
                             on_checkpoint=checkpoint if context.on_checkpoint is not None else None)
     policy.eval()
-    return ChunkedActor(name, policy, cfg, norms, card, losses=losses)
+    actor = ChunkedActor(name, policy, cfg, norms, card, losses=losses)
+    actor.gradient_steps = gradient_steps(len(data), epochs=cfg.epochs, batch_size=cfg.batch_size)
+    return actor
 
 
 class ChunkedActor(Actor):

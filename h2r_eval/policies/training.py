@@ -43,6 +43,12 @@ def run_epochs(n_samples: int, step: Callable[[torch.Tensor], float], *, epochs:
     return losses
 
 
+def gradient_steps(n_samples: int, *, epochs: int, batch_size: int, min_batch: int = 1) -> int:
+    """The optimiser steps :func:`run_epochs` takes: what a training budget really is (epochs hide it)."""
+    full, rest = divmod(n_samples, batch_size)
+    return epochs * (full + (1 if rest >= min_batch and rest > 0 else 0))
+
+
 class Standardiser:
     """Per-dimension affine scaling of demo data (the last axis): ``(x - mean) / std``.
 

@@ -183,3 +183,54 @@ def test_bc_smoke_run_through_the_harness(tmp_path):
     assert paper.policy_config(lift).epochs == 200 and PRESETS["paper"].for_task(lift).n_eval_episodes == 200
     assert paper.policy_config(hammer).epochs == 100 and PRESETS["paper"].for_task(hammer).n_eval_episodes == 25
     assert PRESETS["quick"].for_task(lift).image_size == 84 and PRESETS["quick"].for_task(hammer).image_size == 112
+
+
+def test_train_and_evaluate_on_an_imported_file(tmp_path, capsys):
+    """``--demos robomimic:PATH``: the run trains on the file's demos, and its result file says so."""
+    from h2r_base.storage import file_sha256
+    from h2r_eval.cli import main
+
+    (tmp_path / "fail").mkdir()
+    (tmp_path / "ok").mkdir()
+    failing, _ = _rollout_file(tmp_path / "fail", n_demos=3, steps=4)  # only demo_2 runs to success
+    path, _ = _rollout_file(tmp_path / "ok", n_demos=2, steps=4)  # demo_1 runs to success
+    results = tmp_path / "results"
+    args = ["--encoder", "random-vit-tiny", "--suite", "robomimic", "--tasks", "Lift", "--preset", "smoke",
+            "--results", str(results), "--no-progress", "--demos"]
+    # the smoke preset takes the first 2 demos: in this file both fail -- a clear error, nothing run
+    assert main([*args, f"robomimic:{failing}"]) == 2
+    assert "none of the demos succeeded" in capsys.readouterr().err
+    assert not list(results.rglob("*.json"))
+
+    assert main([*args, f"robomimic:{path}"]) == 0
+    printed = capsys.readouterr().out
+    (run_file,) = (results / "runs").glob("*.json")
+    data = json.loads(run_file.read_text())
+    sha = file_sha256(path)
+    assert data["config"]["demo_source"] == {LIFT: f"robomimic:{sha}"}
+    assert data["fingerprints"]["demo_source"][LIFT] == {"format": "robomimic", "sha256": sha, "demos": 2,
+                                                        "path": str(path)}
+    assert data["config"]["demo_seeds"][LIFT] == [0, 1] and data["counters"]["expert_steps"] == 0
+    cell = data["results"][LIFT]["0"]
+    assert cell["demos_used"] == 1 and [e["seed"] for e in cell["episodes"]] == [100000, 100001]
+    assert f"demos robomimic:{sha[:8]}" in printed, "the table names the demo source"
+    # an expert-demo run of the same task is another run (another id, another leaderboard row)
+    from h2r_eval.pipeline import Run, RunRequest
+    from h2r_eval.presets import PRESETS
+
+    expert = Run(RunRequest(encoder="random-vit-tiny", suite="robomimic", policy="bc", preset=PRESETS["smoke"],
+                            tasks=["Lift"], results_dir=results))
+    assert expert.record.id != data["run_id"] and "demo_source" not in expert.record.data["config"]
+
+    # bad sources: one line each, exit 2
+    for demos, needle in [(f"robomimic:{tmp_path / 'missing.hdf5'}", "no such file"),
+                          ("lerobot:x", "unknown import format 'lerobot'"), ("robomimic", "FORMAT:PATH")]:
+        assert main([*args, demos]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0], err
+    whole_suite = [a for a in args if a not in ("--tasks", "Lift")]
+    assert main([*whole_suite, f"robomimic:{path}"]) == 2
+    assert "choose it with --tasks" in capsys.readouterr().err
+    square = [("Square" if a == "Lift" else a) for a in args]
+    assert main([*square, f"robomimic:{path}"]) == 2
+    assert "Lift" in capsys.readouterr().err

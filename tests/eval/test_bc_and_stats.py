@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 
 from h2r_eval.policies.bc import BCActor, BCConfig, flare_fuse, policy_inputs, train_bc
 
@@ -48,3 +49,15 @@ def test_pusht_score_is_the_mean_of_max_coverage():
                {"success": True, "max_coverage": 0.97}, {"success": False, "max_coverage": 0.41}]}}}}
     assert metric_means(run, "h2r/PushT-PushT-v0") == {"score": pytest.approx(0.69)}
     assert "50.0 [9.5, 90.5]; score 0.690" in markdown_table([run])
+
+
+def test_gradient_steps_counts_the_steps_run_epochs_takes():
+    from h2r_eval.policies.training import gradient_steps, run_epochs
+
+    for n, batch, min_batch in [(100, 32, 2), (97, 32, 2), (64, 32, 1), (5, 32, 2), (1, 32, 2)]:
+        calls = []
+        run_epochs(n, lambda idx: calls.append(len(idx)) or 0.0, epochs=3, batch_size=batch,
+                   generator=torch.Generator().manual_seed(0), progress=False, min_batch=min_batch)
+        assert len(calls) == gradient_steps(n, epochs=3, batch_size=batch, min_batch=min_batch)
+    assert gradient_steps(100, epochs=3, batch_size=32, min_batch=2) == 12
+    assert gradient_steps(97, epochs=3, batch_size=32, min_batch=2) == 9, "a trailing batch of 1 is skipped"

@@ -1,0 +1,202 @@
+"""The validity protocol (``h2r-eval validate``): can a suite, at a preset, tell encoders apart?
+
+A benchmark is worth its ability to rank encoders. Per suite this runs (or reuses from ``results/``)
+the privileged-state ceiling ``oracle-state``, the floor ``random-vit-tiny`` and the embedded default
+``sim-mae-tiny`` on every task with one policy and preset, measures the task's expert on the same
+evaluation seeds, and per task prints expert, oracle, random and default success, the oracle's share
+of the expert, the paired test of oracle and default against random, and a verdict:
+
+* **ceiling** -- ``oracle-state`` reaches :data:`CEILING` of the expert's success (tasks with a
+  declared score, PushT: a score of at least :data:`CEILING`): the protocol can teach the task at all;
+* **separates** -- pooled over the suite's tasks, ``oracle-state`` beats ``random-vit-tiny`` with a
+  paired p below :data:`ALPHA` (exact McNemar on discordant pairs; PushT's score: paired sign-flip).
+
+The suite is valid at that preset when every task reaches the ceiling and the suite separates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from h2r_envs.specs import get_spec
+from h2r_eval.presets import Preset
+from h2r_eval.results import RESULTS_DIR, finished_cells, task_outcomes
+from h2r_eval.stats import PairedResult
+
+ORACLE, FLOOR, DEFAULT = "oracle-state", "random-vit-tiny", "sim-mae-tiny"
+#: The encoders of the protocol, in the order of the table's columns.
+ENCODERS = (ORACLE, FLOOR, DEFAULT)
+#: The oracle's success must reach this share of the expert's (PushT: this score).
+CEILING = 0.6
+#: Pooled paired p below which the suite separates the oracle from random.
+ALPHA = 0.01
+
+
+@dataclass
+class Outcome:
+    """One encoder (or the expert) on one task: successes out of episodes, and the task's score."""
+
+    k: int
+    n: int
+    score: float | None = None
+
+    @property
+    def rate(self) -> float:
+        return self.k / self.n if self.n else 0.0
+
+    def text(self) -> str:
+        if not self.n:
+            return "–"
+        out = f"{100 * self.rate:.1f} ({self.k}/{self.n})"
+        return out + (f" (score {self.score:.3f})" if self.score is not None else "")
+
+
+@dataclass
+class TaskValidity:
+    env_id: str
+    expert: Outcome
+    encoders: dict[str, Outcome]
+    versus_floor: dict[str, PairedResult | None]
+    """Per encoder but the floor: the paired test of it against ``random-vit-tiny`` on this task."""
+    gradient_steps: int | None = None
+
+    @property
+    def ceiling_reached(self) -> bool:
+        oracle = self.encoders.get(ORACLE)
+        if oracle is None or not oracle.n:
+            return False
+        if oracle.score is not None:
+            return oracle.score >= CEILING
+        return oracle.rate >= CEILING * self.expert.rate
+
+    def ceiling_share(self) -> float | None:
+        """The oracle's success as a share of the expert's (``None`` for a scored task or no expert success)."""
+        oracle = self.encoders.get(ORACLE)
+        if oracle is None or oracle.score is not None or not self.expert.rate:
+            return None
+        return oracle.rate / self.expert.rate
+
+
+@dataclass
+class SuiteValidity:
+    suite: str
+    policy: str
+    preset: str
+    tasks: list[TaskValidity]
+    pooled: dict[str, PairedResult | None]
+    """Per encoder but the floor: its paired test against ``random-vit-tiny`` over every task."""
+    wall_s: dict[str, float] = field(default_factory=dict)
+    """Per encoder: the run's wall time (summed over resumes)."""
+    n_eval: int = 0
+
+    @property
+    def separates(self) -> bool:
+        oracle = self.pooled.get(ORACLE)
+        return oracle is not None and oracle.difference > 0 and oracle.p_value < ALPHA
+
+    @property
+    def valid(self) -> bool:
+        return self.separates and all(t.ceiling_reached for t in self.tasks)
+
+
+def _outcome(run: dict[str, Any], env_id: str) -> Outcome:
+    k, n = task_outcomes(run, env_id)
+    metrics = get_spec(env_id).metrics
+    score = None
+    if metrics:
+        values = [e[metrics[0].name] for c in finished_cells(run, env_id).values() for e in c["episodes"]
+                  if metrics[0].name in e]
+        score = float(np.mean(values)) if values else None
+    return Outcome(k, n, score)
+
+
+def expert_outcome(env_id: str, seeds: list[int], *, env_options: dict | None = None,
+                   max_episode_steps: int | None = None, progress: bool = True) -> Outcome:
+    """The task's expert on the evaluation seeds and episode limit (state observations, no rendering)."""
+    from h2r_eval.expert_stats import measure_expert
+
+    stats = measure_expert(env_id, len(seeds), seeds=seeds, progress=progress, env_options=env_options,
+                           max_episode_steps=max_episode_steps)
+    return Outcome(stats["successes"], stats["episodes"], stats.get("score"))
+
+
+def assess(suite: str, runs: dict[str, dict[str, Any]], experts: dict[str, Outcome], *, policy: str,
+           preset: str) -> SuiteValidity:
+    """The validity of a suite from its runs (one per encoder of :data:`ENCODERS`) and expert outcomes."""
+    from h2r_eval.report import paired_comparison
+
+    floor = runs.get(FLOOR)
+    versus = {e: paired_comparison(floor, r) for e, r in runs.items() if e != FLOOR and floor is not None}
+    tasks = []
+    env_ids = list(next(iter(runs.values()))["config"]["tasks"])
+    for env_id in env_ids:
+        oracle_cells = finished_cells(runs[ORACLE], env_id) if ORACLE in runs else {}
+        steps = [c.get("gradient_steps") for c in oracle_cells.values()]
+        tasks.append(TaskValidity(env_id, experts[env_id], {e: _outcome(r, env_id) for e, r in runs.items()},
+                                  {e: v.get(env_id) for e, v in versus.items()},
+                                  steps[0] if steps and steps[0] is not None else None))
+    walls = {e: float(r.get("timings", {}).get("total_s", 0.0)) for e, r in runs.items()}
+    n_eval = max((len(t) for r in runs.values() for t in r["config"]["eval_seeds"].values()), default=0)
+    return SuiteValidity(suite, policy, preset, tasks, {e: v.get("pooled") for e, v in versus.items()}, walls, n_eval)
+
+
+def _p(result: PairedResult | None) -> str:
+    if result is None:
+        return "–"
+    return f"{'+' if result.difference >= 0 else '−'}{result.p_value:.2g}"
+
+
+def validity_markdown(v: SuiteValidity, command: str | None = None) -> str:
+    """The per-task table, the pooled tests, the wall times and the verdict, as Markdown."""
+    encoders = [e for e in ENCODERS if any(e in t.encoders for t in v.tasks)]
+    others = [e for e in encoders if e != FLOOR]
+    head = ["task", "expert", *encoders, "oracle / expert", *[f"p {e} vs random" for e in others],
+            "grad steps", "ceiling"]
+    lines = [f"### {v.suite} — {v.policy}, preset {v.preset}, {v.n_eval} evaluation episodes per task", ""]
+    if command:
+        lines += [f"`{command}`", ""]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for t in v.tasks:
+        share = t.ceiling_share()
+        cells = [get_spec(t.env_id).task, t.expert.text(), *[t.encoders[e].text() if e in t.encoders else "–"
+                                                             for e in encoders],
+                 "–" if share is None else f"{100 * share:.0f}%", *[_p(t.versus_floor.get(e)) for e in others],
+                 "–" if t.gradient_steps is None else str(t.gradient_steps), "yes" if t.ceiling_reached else "**no**"]
+        lines.append("| " + " | ".join(cells) + " |")
+    pooled = "; ".join(f"{e} vs random {_p(v.pooled.get(e))}" for e in others)
+    walls = ", ".join(f"{e} {v.wall_s[e] / 60:.1f} min" for e in encoders if e in v.wall_s)
+    verdict = ("**valid**: every task reaches the ceiling and the suite separates the oracle from random"
+               if v.valid else "**not valid**: " + "; ".join(
+                   ([f"ceiling not reached on {', '.join(get_spec(t.env_id).task for t in v.tasks if not t.ceiling_reached)}"]
+                    if not all(t.ceiling_reached for t in v.tasks) else [])
+                   + ([f"oracle vs random pooled p is not below {ALPHA}"] if not v.separates else [])))
+    lines += ["", f"Pooled paired p (sign: direction of the difference): {pooled}. Wall time per encoder: {walls}.",
+              f"Verdict: {verdict}.", ""]
+    return "\n".join(lines)
+
+
+def validate(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str] | None = None,
+             encoders: tuple[str, ...] = ENCODERS, results_dir: Path = RESULTS_DIR, policy_options=None,
+             env_options: dict | None = None, progress: bool = True, log=print) -> SuiteValidity:
+    """Run (or resume) the protocol's runs on one suite and assess them (see the module docstring)."""
+    from h2r_eval.pipeline import RunRequest, run
+
+    requests = [RunRequest(encoder=e, suite=suite, policy=policy, preset=preset, tasks=tasks,
+                           env_options=dict(env_options or {}), policy_options=dict(policy_options or {}),
+                           results_dir=results_dir, progress=progress) for e in encoders]
+    for r in requests:  # every name is checked before any work starts
+        r.validate()
+    runs = {}
+    for r in requests:
+        log(f"[h2r-eval validate] {r.encoder} on {suite} with {policy}, preset {preset.name}")
+        runs[r.encoder] = run(r).data
+    any_run = next(iter(runs.values()))
+    settings = any_run["config"]["preset_settings"]
+    experts = {env_id: expert_outcome(env_id, any_run["config"]["eval_seeds"][env_id], env_options=env_options,
+                                      max_episode_steps=settings[env_id]["max_episode_steps"], progress=progress)
+               for env_id in any_run["config"]["tasks"]}
+    return assess(suite, runs, experts, policy=policy, preset=preset.name)
