@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from h2r_base.errors import ConfigError
 from h2r_envs.specs import get_spec
 from h2r_eval.presets import Preset
 from h2r_eval.results import RESULTS_DIR, finished_cells, task_outcomes
@@ -179,6 +180,19 @@ def validity_markdown(v: SuiteValidity, command: str | None = None) -> str:
     return "\n".join(lines)
 
 
+def check_weights(names) -> None:
+    """Refuse, before any run starts, an encoder of the protocol whose weights are not here."""
+    import encoders as zoo
+
+    entries = {e.name: e for e in zoo.available()}
+    for name in names:
+        e = entries.get(name)
+        if e is not None and e.weights_path and not e.weights_available:
+            hint = " (build it: h2r-eval pretrain --preset sim-mae-tiny)" if name == DEFAULT else ""
+            raise ConfigError(f"{name}'s weights are not at {e.weights_path}{hint}; or leave it out with "
+                              f"--encoders {','.join(n for n in names if n != name)}")
+
+
 def validate(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str] | None = None,
              encoders: tuple[str, ...] = ENCODERS, results_dir: Path = RESULTS_DIR, policy_options=None,
              env_options: dict | None = None, progress: bool = True, log=print) -> SuiteValidity:
@@ -190,6 +204,7 @@ def validate(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str]
                            results_dir=results_dir, progress=progress) for e in encoders]
     for r in requests:  # every name is checked before any work starts
         r.validate()
+    check_weights(encoders)
     runs = {}
     for r in requests:
         log(f"[h2r-eval validate] {r.encoder} on {suite} with {policy}, preset {preset.name}")

@@ -78,3 +78,13 @@ def test_validate_command_smoke_per_suite(tmp_path, capsys, suite, policy, extra
     assert rows and all(line.count("(") >= 3 and "/2)" in line for line in rows), rows
     assert "Verdict: **" in text and "Wall time per encoder: oracle-state" in text
     assert len(list((tmp_path / "results" / "runs").glob("*.json"))) == 2
+
+
+def test_missing_default_weights_are_refused_before_any_run(tmp_path, monkeypatch, capsys):
+    from h2r_eval.cli import main
+
+    monkeypatch.setenv("H2R_HOME", str(tmp_path / "home"))
+    assert main(["validate", "--suite", "cortexbench", "--preset", "smoke", "--results", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "h2r-eval pretrain --preset sim-mae-tiny" in err[0]
+    assert "--encoders oracle-state,random-vit-tiny" in err[0] and not (tmp_path / "r").exists()
