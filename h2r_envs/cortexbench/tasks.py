@@ -12,6 +12,13 @@ from h2r_envs.specs import TaskSpec, register_task
 
 CAMERAS = ("corner", "corner2", "corner3", "corner4", "topview", "gripperPOV", "behindGripper")
 
+#: ``quick`` on CortexBench, calibrated by ``h2r-eval validate`` (docs/VALIDITY.md): BC's 100 epochs
+#: over 15 short demos are ~500 optimiser steps, where the privileged-state ceiling hammers 12/25;
+#: at 400 epochs (~1,900 steps) it hammers 24/25. Successful rollouts end by step 115 (the expert's
+#: by ~90), so 200 steps instead of 500 lose no success and make a failing rollout 2.5x cheaper,
+#: which pays for 50 evaluation episodes. ``paper`` keeps CortexBench's 25 rollouts of 500 steps.
+PRESET_OVERRIDES = {"quick": {"n_eval_episodes": 50, "max_episode_steps": 200, "training": {"bc": {"epochs": 400}}}}
+
 
 @dataclass(frozen=True)
 class MetaWorldTask:
@@ -39,6 +46,7 @@ def _declare(task: str, instruction: str, world: MetaWorldTask) -> TaskSpec:
         instruction=instruction,
         subgoals=tuple(name for name, _, _ in world.subgoals),
         assets=("metaworld:assets",),
+        preset_overrides=PRESET_OVERRIDES,
         tags=("sim", "metaworld", "benchmarking"),
         params=world,
     ))

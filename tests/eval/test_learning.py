@@ -11,8 +11,11 @@ def test_oracle_bc_solves_button_press(tmp_path):
                          tasks=["ButtonPress"], results_dir=tmp_path, progress=False)
     record = run(request)
     cell = record.data["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]
-    assert cell["demos_used"] == 15 and len(cell["episodes"]) == 12
-    assert cell["success_rate"] >= 0.75, cell["success_rate"]
+    # CortexBench's quick: 50 rollouts of at most 200 steps, BC for 400 epochs (docs/VALIDITY.md)
+    assert cell["demos_used"] == 15 and len(cell["episodes"]) == 50
+    assert all(e["length"] <= 200 for e in cell["episodes"])
+    assert cell["success_rate"] >= 0.9, cell["success_rate"]
+    assert cell["gradient_steps"] % 400 == 0 and 400 <= cell["gradient_steps"] <= 400 * 8
     assert all(e["first_success_step"] == e["length"] for e in cell["episodes"] if e["success"])
 
 
