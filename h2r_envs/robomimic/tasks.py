@@ -20,10 +20,14 @@ ASSETS = tuple(f"robosuite:models/assets/{p}" for p in (
     "textures"))
 #: The paper's protocol for Robomimic: BC 200 epochs, 200 rollouts (its numbers are multiples of
 #: 0.5%), robomimic's 200 proficient-human demos per task and its 84x84 frames; on a CPU (``quick``)
-#: frames stay at robomimic's 84 and the encoder sees 112.
+#: frames stay at robomimic's 84 and the encoder sees 112. ``quick``'s demos, epochs and rollouts
+#: come from the oracle-state calibration in docs/VALIDITY.md: with 15 demos and 100 epochs (~250
+#: optimiser steps on Lift) the ceiling lifts the cube 6/12; with 50 demos it lifts it 25/25 and
+#: moves the can 18/25 at 1,000 epochs (Square stays at 8/25: not yet valid).
 PRESET_OVERRIDES = {
     "paper": {"n_eval_episodes": 200, "n_demos": 200, "image_size": 84, "training": {"bc": {"epochs": 200}}},
-    "quick": {"image_size": 84, "encoder_input_size": 112},
+    "quick": {"image_size": 84, "encoder_input_size": 112, "n_demos": 50, "n_eval_episodes": 25,
+              "training": {"bc": {"epochs": 1000}}},
 }
 
 
