@@ -21,7 +21,8 @@ DATA = {
 
 
 @pytest.mark.parametrize("env_id", sorted(DATA))
-def test_an_unstable_simulation_is_a_physics_error(env_id):
+def test_an_unstable_simulation_is_a_physics_error(env_id, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warnings to MUJOCO_LOG.TXT in the working directory
     options, mj_data = DATA[env_id]
     env = gym.make(env_id, obs_mode="state", **options)
     env.reset(seed=0)
@@ -38,6 +39,7 @@ def test_an_unstable_simulation_is_a_physics_error(env_id):
 
 
 def test_tables_show_the_physics_error_rate(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     from h2r_eval.cli import main
 
     monkeypatch.setenv("H2R_HOME", str(tmp_path / "home"))
