@@ -17,7 +17,6 @@ import argparse
 import statistics
 
 import numpy as np
-
 from common import fmt, interleaved_ms
 
 
