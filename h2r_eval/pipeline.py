@@ -107,7 +107,8 @@ class RunRequest:
         seeds = self.seeds()
         if not seeds or any(s < 0 for s in seeds):
             raise ConfigError(f"training seeds must be non-negative integers, got {list(seeds)}")
-        self.source = describe_source(self)
+        if self.source is None:  # an imported file is hashed once, by the first validate
+            self.source = describe_source(self)
 
 
 _NO_DEFAULT = object()
