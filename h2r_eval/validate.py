@@ -20,8 +20,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from h2r_base.errors import ConfigError
 from h2r_envs.specs import get_spec
 from h2r_eval.presets import Preset
@@ -105,14 +103,10 @@ class SuiteValidity:
 
 
 def _outcome(run: dict[str, Any], env_id: str) -> Outcome:
+    from h2r_eval.report import metric_means
+
     k, n = task_outcomes(run, env_id)
-    metrics = get_spec(env_id).metrics
-    score = None
-    if metrics:
-        values = [e[metrics[0].name] for c in finished_cells(run, env_id).values() for e in c["episodes"]
-                  if metrics[0].name in e]
-        score = float(np.mean(values)) if values else None
-    return Outcome(k, n, score)
+    return Outcome(k, n, next(iter(metric_means(run, env_id).values()), None))
 
 
 def expert_outcome(env_id: str, seeds: list[int], *, env_options: dict | None = None,
