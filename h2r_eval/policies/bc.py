@@ -39,6 +39,10 @@ class BCConfig(PolicyConfig):
     """Frames per gradient step."""
     lr: float = 1e-3
     """Adam learning rate."""
+    normalize_actions: bool = False
+    """Fit each action dimension standardised by the demos' mean and std (CortexBench: off, the raw
+    ``[-1, 1]`` actions); the policy maps back. With it a dimension that moves little (Robomimic's
+    rotations) weighs as much in the loss as one that moves a lot."""
 
     def validate(self) -> BCConfig:
         if self.epochs < 0 or self.batch_size < 2 or self.history_window < 1 or self.lr <= 0:
@@ -76,9 +80,12 @@ class BCPolicy(nn.Module):
         layers.append(nn.Linear(prev, action_dim))
         self.net = nn.Sequential(*layers)
         self.in_dim, self.action_dim = in_dim, action_dim
+        # action = net(x) * action_scale + action_mean (0 and 1 unless BCConfig.normalize_actions).
+        self.register_buffer("action_mean", torch.zeros(action_dim))
+        self.register_buffer("action_scale", torch.ones(action_dim))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.net(x)
+        return self.net(x) * self.action_scale + self.action_mean
 
 
 def policy_inputs(features: np.ndarray, agent_pos: np.ndarray, window: int) -> np.ndarray:
@@ -98,7 +105,8 @@ def train_bc(episodes: list[dict[str, np.ndarray]], config: BCConfig, *, seed: i
         every, on_checkpoint: ``on_checkpoint(policy in eval mode, epoch)`` every ``every`` epochs.
 
     Returns:
-        The policy in eval mode and the mean loss of every epoch.
+        The policy in eval mode and the mean loss of every epoch (of the standardised actions with
+        ``normalize_actions``).
     """
     x = np.concatenate([policy_inputs(e["features"], e["agent_pos"], config.history_window) for e in episodes])
     y = np.concatenate([e["actions"] for e in episodes]).astype(np.float32)
@@ -107,12 +115,17 @@ def train_bc(episodes: list[dict[str, np.ndarray]], config: BCConfig, *, seed: i
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
         policy = BCPolicy(x.shape[1], y.shape[1], config.hidden_sizes)
+    if config.normalize_actions:
+        mean, std = y.mean(axis=0), y.std(axis=0)
+        policy.action_mean.copy_(torch.from_numpy(mean))
+        policy.action_scale.copy_(torch.from_numpy(np.where(std > 1e-6, std, 1.0).astype(np.float32)))
+        y_t = (y_t - policy.action_mean) / policy.action_scale
     opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
     loss_fn = nn.MSELoss()
 
     def step(idx: torch.Tensor) -> float:
         opt.zero_grad()
-        loss = loss_fn(policy(x_t[idx]), y_t[idx])
+        loss = loss_fn(policy.net(x_t[idx]), y_t[idx])
         loss.backward()
         opt.step()
         return loss.detach().item()
@@ -191,7 +204,10 @@ def _load(path: Path, card: dict, encoder=None) -> BCActor:
 
     config = SPEC.make_config((card["config"], True))
     policy = BCPolicy(card["in_dim"], card["action_dim"], config.hidden_sizes)
-    policy.load_state_dict(load_file(str(path / WEIGHTS_FILE)), strict=True)
+    state = load_file(str(path / WEIGHTS_FILE))
+    for name, value in (("action_mean", 0.0), ("action_scale", 1.0)):  # policies saved before these existed
+        state.setdefault(name, torch.full((card["action_dim"],), value))
+    policy.load_state_dict(state, strict=True)
     policy.eval()
     return BCActor(policy, config, card={k: card[k] for k in ("encoder", "cameras") if k in card})
 

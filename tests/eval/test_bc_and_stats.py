@@ -40,6 +40,46 @@ def test_bc_fits_a_linear_map_and_actor_matches_training_inputs():
     np.testing.assert_allclose(np.stack(step), batch[:10], rtol=1e-5, atol=1e-6)
 
 
+def test_normalized_actions_fit_a_small_dimension_and_survive_save_and_load(tmp_path):
+    from h2r_eval.policies.bc import SPEC
+
+    rng = np.random.default_rng(1)
+    episodes = []
+    for _ in range(4):
+        feats = rng.normal(size=(80, 3)).astype(np.float32)
+        pos = np.zeros((80, 1), np.float32)
+        # dimension 1 spreads 0.02 around 0.3: unscaled MSE barely sees it
+        actions = np.stack([0.6 * np.tanh(feats[:, 0]), 0.3 + 0.02 * np.tanh(feats[:, 1])], axis=1).astype(np.float32)
+        episodes.append({"features": feats, "agent_pos": pos, "actions": actions})
+    x = policy_inputs(episodes[0]["features"], episodes[0]["agent_pos"], 1)
+    target = episodes[0]["actions"]
+
+    def small_dim_error(normalize: bool):
+        config = BCConfig(epochs=80, batch_size=32, history_window=1, normalize_actions=normalize)
+        policy, _ = train_bc(episodes, config, seed=0, progress=False)
+        with torch.inference_mode():
+            out = policy(torch.from_numpy(x)).numpy()
+        return np.abs(out[:, 1] - target[:, 1]).mean(), policy, config
+
+    plain, _, _ = small_dim_error(False)
+    scaled, policy, config = small_dim_error(True)
+    assert scaled < 0.5 * plain, (scaled, plain)
+    np.testing.assert_allclose(policy.action_mean.numpy(), np.concatenate([e["actions"] for e in episodes]).mean(0),
+                               rtol=1e-5, atol=1e-6)
+    actor = BCActor(policy, config, card={"encoder": None, "cameras": []})
+    path = actor.save(tmp_path / "bc")
+    import json
+
+    from h2r_eval.policies.base import CARD_FILE
+
+    loaded = SPEC.load(tmp_path / "bc", json.loads((tmp_path / "bc" / CARD_FILE).read_text()), None)
+    loaded.reset(1)
+    again = loaded.act([0], episodes[0]["features"][:1], episodes[0]["agent_pos"][:1])
+    actor.reset(1)
+    np.testing.assert_array_equal(again, actor.act([0], episodes[0]["features"][:1], episodes[0]["agent_pos"][:1]))
+    assert path.exists()
+
+
 def test_pusht_score_is_the_mean_of_max_coverage():
     from h2r_eval.report import markdown_table, metric_means
 
