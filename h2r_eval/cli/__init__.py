@@ -115,7 +115,19 @@ def _add_run(sub) -> None:
                      help="any policy setting by name, e.g. --option epochs=50 (see h2r-eval policies)")
     run.add_argument("--save-policies", type=Path, metavar="DIR",
                      help="save each trained policy under DIR/<run id>/<task>-seed<k> (weights + h2r_policy.json)")
+    _add_executor(run)
     _add_common(run, suite_required=True)
+
+
+def _add_executor(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--executor", default="local",
+                   help="local (default: this process) | ray (each cell a Ray task; see --address)")
+    p.add_argument("--address", help="ray: 'auto' (the cluster `ray start` made here) or HOST:PORT; "
+                                     "default: a local cluster for this run")
+    p.add_argument("--cpus-per-cell", type=_positive, metavar="N",
+                   help="ray: CPUs each cell declares and its torch threads (default: this process's torch threads)")
+    p.add_argument("--gpus-per-cell", type=float, metavar="G",
+                   help="ray: GPUs each cell declares (default: 1 when the cluster has a GPU, else 0)")
 
 
 def _add_demos(sub) -> None:
@@ -175,6 +187,7 @@ def _add_table(sub) -> None:
     tab.add_argument("--eval-every", type=_positive, default=10, help="--select max: evaluate every N epochs")
     tab.add_argument("--allow-mismatch", action="store_true", help="show runs with different fingerprints, marked")
     tab.add_argument("--no-run", action="store_true", help="only show what results/ holds")
+    _add_executor(tab)
     tab.add_argument("--results", type=Path, default=Path("results"), help="results directory (default: results)")
     tab.add_argument("--no-progress", action="store_true")
 

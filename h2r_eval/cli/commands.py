@@ -39,12 +39,25 @@ def _env_options(args) -> dict:
     return env_options
 
 
+def _executor(args):
+    """``--executor`` and its options as one ``execute(request) -> RunRecord``."""
+    from h2r_eval.executors import get_executor
+
+    execute = get_executor(args.executor)
+    options = {"address": args.address, "cpus_per_cell": args.cpus_per_cell, "gpus_per_cell": args.gpus_per_cell}
+    if args.executor != "ray" and any(v is not None for v in options.values()):
+        given = [f"--{k.replace('_', '-')}" for k, v in options.items() if v is not None]
+        raise ConfigError(f"{', '.join(given)} apply to --executor ray (this run's executor: {args.executor})")
+    return lambda request: execute(request, **options)
+
+
 def cmd_run(args) -> int:
-    from h2r_eval.pipeline import RunRequest, run
+    from h2r_eval.pipeline import RunRequest
     from h2r_eval.presets import get_preset
     from h2r_eval.report import comparison_table, markdown_table, write_leaderboard
 
     preset = get_preset(args.preset)
+    execute = _executor(args)
     env_options = _env_options(args)
     requests = [
         RunRequest(encoder=e, suite=args.suite, policy=args.policy, preset=preset, tasks=_split_tasks(args.tasks),
@@ -61,7 +74,7 @@ def cmd_run(args) -> int:
     records = []
     for r in requests:
         print(f"[h2r-eval] {r.encoder} on {r.suite} with {r.policy}, preset {preset.name}", flush=True)
-        rec = run(r)
+        rec = execute(r)
         c = rec.data["counters"]
         wall = rec.data["timings"].get("total_s", 0.0)
         print(f"[h2r-eval] wrote {rec.path} (expert_steps={c['expert_steps']}, frames_encoded={c['frames_encoded']}, "
@@ -256,7 +269,7 @@ def cmd_table(args) -> int:
                         groups=args.groups,
                         stand_ins=dict(args.stand_in), results_dir=args.results, select=args.select,
                         eval_every=args.eval_every, run_missing=not args.no_run, allow_mismatch=args.allow_mismatch,
-                        progress=not args.no_progress)
+                        progress=not args.no_progress, execute=_executor(args))
     text = render(build, args.format)
     from h2r_base.storage import atomic_write_text
 

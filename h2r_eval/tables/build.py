@@ -191,10 +191,12 @@ def build_table(spec: TableSpec, *, preset: str | None = None, rows: list[str] |
                 policy: str | None = None, groups: list[str] | None = None,
                 stand_ins: dict[str | None, str] | None = None,
                 results_dir: Path = RESULTS_DIR, select: str = "final", eval_every: int = 10, run_missing: bool = True,
-                allow_mismatch: bool = False, progress: bool = True) -> TableBuild:
+                allow_mismatch: bool = False, progress: bool = True, execute=None) -> TableBuild:
     """Resolve, run (unless ``run_missing=False``) and collect every cell of ``spec``.
 
     ``rows``, ``policy`` and ``groups`` (column groups) restrict what runs; the rest is shown as it is.
+    ``execute(request) -> RunRecord`` runs a missing run (default :func:`h2r_eval.pipeline.run`; the
+    CLI's ``--executor ray`` passes the Ray executor).
 
     Raises:
         ConfigError: runs with different fingerprints, unless ``allow_mismatch`` (then marked).
@@ -203,6 +205,7 @@ def build_table(spec: TableSpec, *, preset: str | None = None, rows: list[str] |
     from h2r_eval.presets import get_preset
 
     check_choice("select", select, SELECT)
+    execute = execute or run
     preset_obj = get_preset(preset or spec.preset)
     plan, columns = plan_rows(spec, rows=rows, stand_ins=stand_ins), plan_columns(spec)
     for g in groups or ():
@@ -218,7 +221,7 @@ def build_table(spec: TableSpec, *, preset: str | None = None, rows: list[str] |
         for request, env_ids in _requests(spec, row, columns, preset_obj, policy=policy, groups=groups,
                                           results_dir=results_dir,
                                           eval_every=eval_every if select == "max" else None, progress=progress):
-            record = run(request) if run_missing else Run(request).record
+            record = execute(request) if run_missing else Run(request).record
             runs[record.id] = record.data
             for env_id in env_ids:
                 cells[(row.label, row.block, env_id)] = collect_cell(record.data, env_id, select)
