@@ -62,6 +62,8 @@ class RunRequest:
     demo_store: DemoStore = field(default_factory=DemoStore)
     feature_cache: FeatureCache = field(default_factory=FeatureCache)
     progress: bool = True
+    workers: int = 1
+    """Processes the evaluation envs are spread over (per-episode outcomes do not depend on it)."""
     demos: str = EXPERT
     """Where the training demos come from: ``expert`` (recorded by the task's expert) or
     ``FORMAT:PATH``, a file imported into the demo store (``robomimic:low_dim.hdf5``; one task)."""
@@ -289,7 +291,7 @@ class Run:
         r = self.request
         settings = EvalSettings(cameras=plan.cameras, image_size=plan.preset.image_size, lighting=r.lighting,
                                 max_episode_steps=plan.preset.max_episode_steps, end_on_success=r.end_on_success,
-                                n_envs=plan.preset.n_envs, env_options=dict(r.env_options))
+                                n_envs=plan.preset.n_envs, env_options=dict(r.env_options), workers=r.workers)
         return evaluate(plan.spec.env_id, self.encoder, actor, plan.eval_seeds, settings, finished=finished,
                         on_episode=on_episode, progress=r.progress, desc=desc or f"eval {plan.spec.task} seed {seed}")
 

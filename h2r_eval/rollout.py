@@ -19,7 +19,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import torch
 
@@ -27,6 +26,7 @@ from encoders.base import Encoder
 from h2r_base.errors import H2RError
 from h2r_base.progress import progress_bar
 from h2r_envs.specs import EpisodeMetric, get_spec
+from h2r_eval.envpool import env_group
 from h2r_eval.policies.base import Actor
 
 EVAL_SEED_BASE = 100_000
@@ -55,6 +55,8 @@ class EvalSettings:
     """Envs stepped in lockstep."""
     lazy: bool = True
     """Render and encode only the steps the actor reads."""
+    workers: int = 1
+    """Processes the envs are spread over (:mod:`h2r_eval.envpool`); outcomes do not depend on it."""
     env_options: dict[str, Any] = field(default_factory=dict)
     """Further env constructor options (an action mode, ...), as the demos were recorded with."""
 
@@ -122,21 +124,21 @@ class Observer:
         self.encoder, self.reads, self.cameras, self.timings = encoder, reads, cameras, timings
         self.frames_encoded = 0
 
-    def observe(self, bases: list) -> Any:
-        """The actor's input for ``bases`` (the unwrapped envs, in slot order)."""
+    def observe(self, envs, slots: list[int]) -> Any:
+        """The actor's input for the envs of ``slots`` (an :mod:`h2r_eval.envpool` group)."""
         enc = self.encoder
         t0 = time.perf_counter()
         if not enc.needs_pixels:  # a pseudo-encoder over the privileged state
-            x = enc.encode(None, state=np.stack([b.privileged_state() for b in bases])).numpy()
+            x = enc.encode(None, state=np.stack(envs.call("privileged_state", slots))).numpy()
             self.timings.encode += time.perf_counter() - t0
             return x
-        views = [b.render_pixels() for b in bases]
+        views = envs.call("render_pixels", slots)
         frames = {c: np.stack([v[c] for v in views]) for c in self.cameras}
         t1 = time.perf_counter()
         self.timings.render += t1 - t0
         if self.reads == "pixels":
             return frames
-        self.frames_encoded += len(bases) * len(self.cameras)
+        self.frames_encoded += len(slots) * len(self.cameras)
         if self.reads == "tokens":
             x = {c: enc.tokens(frames[c]).numpy() for c in self.cameras}
         else:
@@ -149,8 +151,8 @@ class NonFiniteActionError(H2RError):
     """A policy produced NaN or infinity (the message names the policy, the step and the seed)."""
 
 
-def make_eval_envs(env_id: str, encoder: Encoder, settings: EvalSettings, n: int) -> list[gym.Env]:
-    """``n`` envs for evaluating on ``env_id``: state mode for pseudo-encoders, lazy pixels otherwise."""
+def eval_env_kwargs(encoder: Encoder, settings: EvalSettings) -> dict[str, Any]:
+    """The constructor options of the evaluation envs: state mode for pseudo-encoders, lazy pixels otherwise."""
     kwargs: dict[str, Any] = {**settings.env_options, "image_size": settings.image_size, "lighting": settings.lighting}
     if encoder.needs_pixels:
         kwargs.update(cameras=tuple(settings.cameras), lazy_pixels=True)
@@ -158,35 +160,34 @@ def make_eval_envs(env_id: str, encoder: Encoder, settings: EvalSettings, n: int
         kwargs["obs_mode"] = "state"
     if settings.max_episode_steps is not None:
         kwargs["max_episode_steps"] = settings.max_episode_steps
-    return [gym.make(env_id, **kwargs) for _ in range(n)]
+    return kwargs
 
 
-def _run_wave(envs: list[gym.Env], wave: list[int], actor: Actor, observer: Observer, settings: EvalSettings,
+def _run_wave(envs, wave: list[int], actor: Actor, observer: Observer, settings: EvalSettings,
               metrics: tuple[EpisodeMetric, ...], timings: RolloutTimings, on_done) -> None:
-    """Run the episodes of ``wave`` (one seed per env) to their ends."""
+    """Run the episodes of ``wave`` (one seed per slot of the group ``envs``) to their ends."""
     actor.reset(len(wave))
     t0 = time.perf_counter()
-    for env, seed in zip(envs, wave):
-        env.reset(seed=seed)
+    envs.call("reset", list(range(len(wave))), [(s,) for s in wave])
     timings.sim += time.perf_counter() - t0
     records = [EpisodeRecord(s, metrics) for s in wave]
     active = list(range(len(wave)))
     while active:
-        bases = [envs[i].unwrapped for i in active]
-        proprio = np.stack([b.agent_pos() for b in bases])
-        x = observer.observe(bases) if not settings.lazy or actor.needs_observation() else None
+        proprio = np.stack(envs.call("agent_pos", active))
+        x = observer.observe(envs, active) if not settings.lazy or actor.needs_observation() else None
         t1 = time.perf_counter()
         actions = actor.act(active, x, proprio)
         t2 = time.perf_counter()
         timings.policy += t2 - t1
-        still = []
         for i, a in zip(active, actions):
             if not np.isfinite(a).all():
                 name = getattr(actor, "name", type(actor).__name__)
                 raise NonFiniteActionError(
                     f"policy '{name}' gave a non-finite action {np.asarray(a).tolist()} at step {records[i].data['length']} "
                     f"of the episode with seed {wave[i]}")
-            _, reward, terminated, truncated, info = envs[i].step(np.clip(a, -1.0, 1.0))
+        steps = envs.call("step", active, [(np.clip(a, -1.0, 1.0),) for a in actions])
+        still = []
+        for i, (reward, terminated, truncated, info) in zip(active, steps):
             if records[i].update(reward, terminated, truncated, info, settings.end_on_success):
                 on_done(records[i].data)
             else:
@@ -209,7 +210,7 @@ def evaluate(env_id: str, encoder: Encoder, actor: Actor, seeds: list[int], sett
     done: dict[int, dict[str, Any]] = dict(finished or {})
     todo = [s for s in seeds if s not in done]
     n_envs = max(1, min(settings.n_envs, len(todo)))
-    envs = make_eval_envs(env_id, encoder, settings, n_envs) if todo else []
+    envs = env_group(env_id, eval_env_kwargs(encoder, settings), n_envs, settings.workers) if todo else None
     metrics = get_spec(env_id).metrics
     timings = RolloutTimings()
     observer = Observer(encoder, actor.reads, tuple(settings.cameras), timings)
@@ -232,6 +233,6 @@ def evaluate(env_id: str, encoder: Encoder, actor: Actor, seeds: list[int], sett
                 _run_wave(envs, wave, actor, observer, settings, metrics, timings, on_done)
     finally:
         bar.close()
-        for env in envs:
-            env.close()
+        if envs is not None:
+            envs.close()
     return Evaluation([done[s] for s in seeds], timings, observer.frames_encoded)

@@ -115,6 +115,9 @@ def _add_run(sub) -> None:
                      help="any policy setting by name, e.g. --option epochs=50 (see h2r-eval policies)")
     run.add_argument("--save-policies", type=Path, metavar="DIR",
                      help="save each trained policy under DIR/<run id>/<task>-seed<k> (weights + h2r_policy.json)")
+    run.add_argument("--workers", type=_positive, default=1, metavar="N",
+                     help="processes the evaluation envs are spread over (default 1: this process); the "
+                          "episodes do not depend on it")
     _add_executor(run)
     _add_common(run, suite_required=True)
 

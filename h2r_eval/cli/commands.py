@@ -66,7 +66,8 @@ def cmd_run(args) -> int:
                    demo_lighting=args.demo_lighting, env_options=env_options,
                    end_on_success=not args.no_end_on_success, checkpoint=args.checkpoint,
                    policy_options=policy_options(args), eval_every=args.eval_every, save_policies=args.save_policies,
-                   results_dir=args.results, progress=not args.no_progress, demos=args.demos)
+                   results_dir=args.results, progress=not args.no_progress, demos=args.demos,
+                   workers=args.workers)
         for e in args.encoder
     ]
     for r in requests:  # every name is checked before any work starts

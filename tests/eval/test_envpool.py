@@ -1,0 +1,63 @@
+"""Evaluation envs spread over worker processes: the same episodes as in-process, clear failures."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import encoders
+from h2r_eval.envpool import EnvWorkerError, WorkerEnvs, env_group
+from h2r_eval.policies.base import Actor
+from h2r_eval.rollout import EvalSettings, evaluate
+
+
+class FeatureLinear(Actor):
+    """Actions from the encoder's features of the rendered frame: they depend on every pixel."""
+
+    reads = "features"
+    name = "linear"
+
+    def __init__(self, dim: int, action_dim: int):
+        self.w = np.random.default_rng(0).normal(size=(dim, action_dim)).astype(np.float32)
+
+    def reset(self, n):
+        pass
+
+    def act(self, slots, x, agent_pos):
+        return np.tanh(x @ self.w)
+
+    def save(self, path):
+        raise NotImplementedError
+
+
+@pytest.mark.parametrize("env_id,steps", [("h2r/CortexBench-ButtonPress-v0", 12), ("h2r/PushT-PushT-v0", 20)])
+def test_two_workers_give_the_episodes_of_one_process(env_id, steps):
+    enc = encoders.make("random-vit-tiny", input_size=32)
+    action_dim = 4 if "CortexBench" in env_id else 2
+    seeds = [100000, 100001, 100002]
+    out = []
+    for workers in (1, 2):
+        settings = EvalSettings(cameras=("corner2",) if "CortexBench" in env_id else ("top",), image_size=32,
+                                max_episode_steps=steps, n_envs=3, workers=workers)
+        result = evaluate(env_id, enc, FeatureLinear(enc.dim, action_dim), seeds, settings, progress=False)
+        out.append((result.episodes, result.frames_encoded))
+    assert out[0] == out[1]
+    assert out[0][1] == 3 * steps and [e["length"] for e in out[0][0]] == [steps] * 3
+
+
+def test_a_worker_that_cannot_make_its_env_is_one_error():
+    with pytest.raises(EnvWorkerError, match="making h2r/PushT-PushT-v0: .*lighting"):
+        env_group("h2r/PushT-PushT-v0", {"lighting": "moonlight"}, 2, workers=2)
+
+
+def test_a_dead_worker_is_an_error_naming_it():
+    group = WorkerEnvs("h2r/PushT-PushT-v0", {"obs_mode": "state"}, 2, workers=2)
+    try:
+        group.call("reset", [0, 1], [(1,), (2,)])
+        assert len(group.call("agent_pos", [0, 1])) == 2
+        group.procs[1].kill()
+        group.procs[1].join()
+        with pytest.raises(EnvWorkerError, match="env worker 1 died"):
+            group.call("agent_pos", [0, 1])
+    finally:
+        group.close()
