@@ -89,11 +89,21 @@ def _worker(conn, env_id: str, kwargs: dict[str, Any], n: int) -> None:
         env.close()
 
 
-class WorkerEnvs:
-    """``n`` envs over ``workers`` spawned processes (slot ``i`` in worker ``i % workers``)."""
+#: Seconds a worker may take to answer one call (making its envs, or one batch of resets, steps or
+#: frames) before it counts as hung.
+WORKER_TIMEOUT_S = 600.0
 
-    def __init__(self, env_id: str, kwargs: dict[str, Any], n: int, workers: int):
+
+class WorkerEnvs:
+    """``n`` envs over ``workers`` spawned processes (slot ``i`` in worker ``i % workers``).
+
+    A worker that dies, or does not answer within ``timeout`` seconds, is an :class:`EnvWorkerError`
+    naming it (the hung one is killed).
+    """
+
+    def __init__(self, env_id: str, kwargs: dict[str, Any], n: int, workers: int, timeout: float = WORKER_TIMEOUT_S):
         ctx = mp.get_context("spawn")
+        self.timeout = timeout
         self.workers = max(1, min(workers, n))
         self.conns, self.procs = [], []
         for w in range(self.workers):
@@ -119,6 +129,9 @@ class WorkerEnvs:
 
     def _receive(self, w: int):
         try:
+            if not self.conns[w].poll(self.timeout):
+                self.procs[w].kill()
+                raise EnvWorkerError(f"env worker {w} did not answer within {self.timeout:g} s (killed)")
             status, value = self.conns[w].recv()
         except (EOFError, ConnectionError, OSError):
             raise self._died(w) from None
@@ -152,6 +165,6 @@ class WorkerEnvs:
                 proc.kill()
 
 
-def env_group(env_id: str, kwargs: dict[str, Any], n: int, workers: int = 1):
+def env_group(env_id: str, kwargs: dict[str, Any], n: int, workers: int = 1, timeout: float = WORKER_TIMEOUT_S):
     """:class:`LocalEnvs` for ``workers <= 1``, else :class:`WorkerEnvs`."""
-    return LocalEnvs(env_id, kwargs, n) if workers <= 1 else WorkerEnvs(env_id, kwargs, n, workers)
+    return LocalEnvs(env_id, kwargs, n) if workers <= 1 else WorkerEnvs(env_id, kwargs, n, workers, timeout)

@@ -25,40 +25,20 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 
-GOAL = np.array([256.0, 256.0, np.pi / 4])
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from h2r_envs.pusht.expert import EDGES, GOAL, _rot, _wrap  # noqa: E402  (the T's outline, target, helpers)
+
 COM = np.array([0.0, 45.0])  # the T's centre of mass in its body frame (gym-pusht's add_tee)
 K_ROT, K_PATH, V_CAP = 5.0, 0.15, 80.0
 LANE, APPROACH, FAR, R_ROUND = 8.0, 17.0, 45.0, 105.0
 NAV_STEP, PUSH_GAIN, PUSH_MAX, CONE = 40.0, 0.5, 25.0, 0.6
-
-
-def _wrap(a: float) -> float:
-    return (a + np.pi) % (2 * np.pi) - np.pi
-
-
-def _rot(t: float) -> np.ndarray:
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[c, -s], [s, c]])
-
-
-def _edges() -> list[tuple[np.ndarray, np.ndarray]]:
-    pts = []
-    for a, b, n, normal in [((-60, 0), (60, 0), 8, (0, -1)), ((-60, 0), (-60, 30), 2, (-1, 0)),
-                            ((60, 0), (60, 30), 2, (1, 0)), ((-60, 30), (-15, 30), 3, (0, 1)),
-                            ((15, 30), (60, 30), 3, (0, 1)), ((-15, 30), (-15, 120), 6, (-1, 0)),
-                            ((15, 30), (15, 120), 6, (1, 0)), ((-15, 120), (15, 120), 2, (0, 1))]:
-        for k in range(n):
-            t = (k + 0.5) / n
-            pts.append((np.array(a, float) + t * (np.array(b, float) - np.array(a, float)), np.array(normal, float)))
-    return pts
-
-
-EDGES = _edges()
 
 
 class FeedbackLaw:

@@ -61,3 +61,19 @@ def test_a_dead_worker_is_an_error_naming_it():
             group.call("agent_pos", [0, 1])
     finally:
         group.close()
+
+
+def test_a_hung_worker_times_out_and_is_killed():
+    import os
+    import signal
+
+    group = WorkerEnvs("h2r/PushT-PushT-v0", {"obs_mode": "state"}, 2, workers=2, timeout=2.0)
+    try:
+        group.call("reset", [0, 1], [(1,), (2,)])
+        os.kill(group.procs[0].pid, signal.SIGSTOP)  # alive but never answers
+        with pytest.raises(EnvWorkerError, match="env worker 0 did not answer within 2 s"):
+            group.call("agent_pos", [0, 1])
+        group.procs[0].join(timeout=5)
+        assert not group.procs[0].is_alive()
+    finally:
+        group.close()
