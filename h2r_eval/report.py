@@ -19,7 +19,7 @@ from h2r_base.errors import ConfigError
 from h2r_base.storage import atomic_write_text, config_hash
 from h2r_envs.specs import get_spec
 from h2r_eval.results import RESULTS_DIR, finished_cells, load_runs, task_outcomes
-from h2r_eval.stats import PairedResult, iqm, mcnemar_exact, sign_flip_test, stratified_bootstrap, wilson_interval
+from h2r_eval.stats import PairedResult, iqm, paired_test, paired_values, stratified_bootstrap, wilson_interval
 
 MARK = "‡"
 
@@ -140,22 +140,16 @@ def paired_comparison(a: dict[str, Any], b: dict[str, Any]) -> dict[str, PairedR
     out: dict[str, PairedResult | None] = {}
     pooled_a, pooled_b = [], []
     for t in tasks:
-        ea, eb = paired_episodes(a, t), paired_episodes(b, t)
-        shared = sorted(set(ea) & set(eb))
-        if not shared:
+        va, vb = paired_values(paired_episodes(a, t), paired_episodes(b, t),
+                               metric=get_spec(t).metrics[0].name if by_metric else None)
+        if not va:
             out[t] = None
             continue
-        if by_metric:
-            m = get_spec(t).metrics[0].name
-            va, vb = [ea[k][m] for k in shared], [eb[k][m] for k in shared]
-            out[t] = sign_flip_test(va, vb)
-        else:
-            va, vb = [bool(ea[k]["success"]) for k in shared], [bool(eb[k]["success"]) for k in shared]
-            out[t] = mcnemar_exact(va, vb)
+        out[t] = paired_test(va, vb, by_metric=by_metric)
         pooled_a += va
         pooled_b += vb
     if pooled_a:
-        out["pooled"] = (sign_flip_test if by_metric else mcnemar_exact)(pooled_a, pooled_b)
+        out["pooled"] = paired_test(pooled_a, pooled_b, by_metric=by_metric)
     return out
 
 

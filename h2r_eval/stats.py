@@ -13,8 +13,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy import stats as sps
@@ -82,6 +83,22 @@ def sign_flip_test(a: Sequence[float], b: Sequence[float], *, seed: int = BOOTST
     res = sps.permutation_test((b, a), lambda x, y: np.mean(x - y), permutation_type="samples",
                                n_resamples=n_resamples, rng=np.random.default_rng(seed))
     return PairedResult(len(d), float(d.mean()), float(res.pvalue), "paired sign-flip permutation")
+
+
+def paired_values(a: Mapping[Any, dict], b: Mapping[Any, dict], *, metric: str | None = None,
+                  hit: Callable[[dict], bool] | None = None) -> tuple[list, list]:
+    """The outcomes of the episodes two maps ``{pairing key: episode}`` share, in key order: each
+    episode's ``metric`` when one is named, else ``hit(episode)`` (default: its ``success``)."""
+    shared = sorted(set(a) & set(b))
+    if metric is not None:
+        return [a[k][metric] for k in shared], [b[k][metric] for k in shared]
+    hit = hit or (lambda e: bool(e["success"]))
+    return [hit(a[k]) for k in shared], [hit(b[k]) for k in shared]
+
+
+def paired_test(a: Sequence, b: Sequence, *, by_metric: bool) -> PairedResult:
+    """:func:`sign_flip_test` on metric values, :func:`mcnemar_exact` on successes."""
+    return sign_flip_test(a, b) if by_metric else mcnemar_exact(a, b)
 
 
 def bootstrap_mean_interval(x: Sequence[float], *, confidence: float = CONFIDENCE, seed: int = BOOTSTRAP_SEED,

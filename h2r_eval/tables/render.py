@@ -13,7 +13,7 @@ import json
 from typing import Any
 
 from h2r_eval.tables.build import TableBuild
-from h2r_eval.tables.summary import RowView, TableView, Value, cell_value, paired_test, summarise
+from h2r_eval.tables.summary import RowView, TableView, Value, cell_value, paired_cells, summarise
 
 FORMATS = ("text", "markdown", "latex", "csv", "json")
 MARK = "‡"
@@ -105,7 +105,7 @@ def rubric_grid(build: TableBuild) -> tuple[list[str], list[list[str]], list[str
                 cells.append(f"{ours} ({paper.get(r.label, '–')}/20)" + (MARK if cell.marked else ""))
             deltas = []
             for a, b in pairs:
-                res = paired_test(build.cell(by_label[a], col), build.cell(by_label[b], col), subgoal)
+                res = paired_cells(build.cell(by_label[a], col), build.cell(by_label[b], col), subgoal)
                 deltas.append("–" if res is None else f"{res.b_only - res.a_only:+d} p={res.p_value:.3g}")
             body.append([col.task, line] + cells + deltas)
     return header, body, footer(summarise(build))

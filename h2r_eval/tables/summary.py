@@ -17,8 +17,8 @@ import numpy as np
 from h2r_eval.stats import (
     bootstrap_mean_interval,
     iqm,
-    mcnemar_exact,
-    sign_flip_test,
+    paired_test,
+    paired_values,
     stratified_bootstrap,
     wilson_interval,
 )
@@ -97,21 +97,17 @@ def cell_value(cell: Cell, unit: str, subgoal: str | None = None) -> Value:
     return Value(s * k / n, s * lo, s * hi, n, k)
 
 
-def paired_test(a: Cell, b: Cell, subgoal: str | None = None):
+def paired_cells(a: Cell, b: Cell, subgoal: str | None = None):
     """The paired test of two cells on the episodes they share, by (training seed, evaluation seed)."""
     key = lambda e: (e["train_seed"], e["seed"])  # noqa: E731
-    ea, eb = {key(e): e for e in a.episodes}, {key(e): e for e in b.episodes}
-    shared = sorted(set(ea) & set(eb))
-    if not shared:
-        return None
-    if subgoal is None and a.metric is not None:
-        m = a.metric.name
-        return sign_flip_test([ea[k][m] for k in shared], [eb[k][m] for k in shared])
+    by_metric = subgoal is None and a.metric is not None
 
     def hit(e):
         return bool(e["success"] if subgoal in (None, "is_success") else e["subgoals"].get(subgoal, False))
 
-    return mcnemar_exact([hit(ea[k]) for k in shared], [hit(eb[k]) for k in shared])
+    va, vb = paired_values({key(e): e for e in a.episodes}, {key(e): e for e in b.episodes},
+                           metric=a.metric.name if by_metric else None, hit=hit)
+    return paired_test(va, vb, by_metric=by_metric) if va else None
 
 
 def _aggregates(build: TableBuild, row: Row) -> dict[str, Value]:
@@ -153,7 +149,7 @@ def summarise(build: TableBuild) -> TableView:
         for block in dict.fromkeys(r.block for r in build.rows):
             if (a, block) in by_label and (b, block) in by_label:
                 ra, rb = by_label[(a, block)], by_label[(b, block)]
-                deltas.append(DeltaView(a, b, block, {c.env_id: paired_test(build.cell(ra, c), build.cell(rb, c))
+                deltas.append(DeltaView(a, b, block, {c.env_id: paired_cells(build.cell(ra, c), build.cell(rb, c))
                                                       for c in build.columns}))
     tests = ["success: Wilson 95% interval; PushT score: percentile bootstrap of the mean (2,000 resamples)",
              "delta: B - A on episodes paired by (training seed, evaluation seed), training seeds pooled; "
