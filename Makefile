@@ -43,7 +43,7 @@ test-all: setup browser
 
 bench: setup
 	cd bench && ../$(BIN)/python render.py && ../$(BIN)/python overhead.py && ../$(BIN)/python features.py \
-		&& ../$(BIN)/python train.py && ../$(BIN)/python rollout.py
+		&& ../$(BIN)/python train.py && ../$(BIN)/python rollout.py && ../$(BIN)/python scaling.py
 
 # Re-resolve the pinned stack into requirements.lock (hashes included).
 lock:
