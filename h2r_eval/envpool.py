@@ -102,9 +102,13 @@ class WorkerEnvs:
     """
 
     def __init__(self, env_id: str, kwargs: dict[str, Any], n: int, workers: int, timeout: float = WORKER_TIMEOUT_S):
-        ctx = mp.get_context("spawn")
-        self.timeout = timeout
+        self.env_id, self.kwargs, self.n, self.timeout = env_id, dict(kwargs), n, timeout
         self.workers = max(1, min(workers, n))
+        self._start()
+
+    def _start(self) -> None:
+        ctx = mp.get_context("spawn")
+        env_id, kwargs, n = self.env_id, self.kwargs, self.n
         self.conns, self.procs = [], []
         for w in range(self.workers):
             parent, child = ctx.Pipe()
@@ -153,6 +157,11 @@ class WorkerEnvs:
                 out[k] = value
         return out
 
+    def restart(self) -> None:
+        """Stop every worker (killing those that do not stop) and start them again with fresh envs."""
+        self.close()
+        self._start()
+
     def close(self) -> None:
         for conn in self.conns:
             try:
@@ -163,6 +172,7 @@ class WorkerEnvs:
             proc.join(timeout=10)
             if proc.is_alive():
                 proc.kill()
+                proc.join()
 
 
 def env_group(env_id: str, kwargs: dict[str, Any], n: int, workers: int = 1, timeout: float = WORKER_TIMEOUT_S):

@@ -3,7 +3,9 @@
 Evaluation seeds are ``100000 + i`` (``EVAL_SEED_BASE``), the same for every encoder, so two encoders
 are compared episode by episode. Success is ``info["is_success"]`` true at any step; an episode ends
 on success unless ``end_on_success=False``. An episode with a simulator warning is marked
-``physics_error`` and counted as a failure. Each task's declared metrics (PushT's ``max_coverage``)
+``physics_error`` and counted as a failure. When an env worker dies or hangs (``--workers``), the
+workers are restarted and the wave is run once more from its resets; its episodes that had not
+finished carry ``retried`` (the reason), a second failure is an error. Each task's declared metrics (PushT's ``max_coverage``)
 are kept per episode.
 
 The envs run with ``lazy_pixels``: frames are rendered only when the actor reads them
@@ -26,7 +28,7 @@ from encoders.base import Encoder
 from h2r_base.errors import H2RError
 from h2r_base.progress import progress_bar
 from h2r_envs.specs import EpisodeMetric, get_spec
-from h2r_eval.envpool import env_group
+from h2r_eval.envpool import EnvWorkerError, env_group
 from h2r_eval.policies.base import Actor
 
 EVAL_SEED_BASE = 100_000
@@ -228,9 +230,28 @@ def evaluate(env_id: str, encoder: Encoder, actor: Actor, seeds: list[int], sett
             # Sampling policies (Diffusion Policy's noise) draw from torch's global generator, which
             # torch seeds at random in every process: seed it from the wave's first evaluation seed
             # (and restore it afterwards), so a cell's episodes are the same in every run.
-            with torch.random.fork_rng(devices=[]):
-                torch.manual_seed(wave[0])
-                _run_wave(envs, wave, actor, observer, settings, metrics, timings, on_done)
+            retried: list[str] = []
+
+            def on_wave_done(record: dict[str, Any]) -> None:
+                if record["seed"] in done:  # finished before its worker failed: the rerun is the same
+                    return
+                if retried:
+                    record["retried"] = retried[0]
+                on_done(record)
+
+            for attempt in (0, 1):
+                try:
+                    with torch.random.fork_rng(devices=[]):
+                        torch.manual_seed(wave[0])
+                        _run_wave(envs, wave, actor, observer, settings, metrics, timings, on_wave_done)
+                    break
+                except EnvWorkerError as err:
+                    # A dead or hung env worker: new workers, and the wave once more from its resets
+                    # (the same episodes: resets, actor and sampling are seeded per wave).
+                    if attempt == 1:
+                        raise
+                    retried.append(str(err))
+                    envs.restart()
     finally:
         bar.close()
         if envs is not None:

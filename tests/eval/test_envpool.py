@@ -77,3 +77,41 @@ def test_a_hung_worker_times_out_and_is_killed():
         assert not group.procs[0].is_alive()
     finally:
         group.close()
+
+
+def test_a_worker_killed_mid_episode_is_restarted_and_its_wave_rerun_once(monkeypatch):
+    enc = encoders.make("random-vit-tiny", input_size=32)
+    settings = dict(cameras=("top",), image_size=32, max_episode_steps=10, n_envs=2)
+    seeds = [100000, 100001, 100002]
+    plain = evaluate("h2r/PushT-PushT-v0", enc, FeatureLinear(enc.dim, 2), seeds, EvalSettings(**settings),
+                     progress=False).episodes
+    call, steps = WorkerEnvs.call, []
+
+    def killing_call(self, method, slots, args=None):
+        if method == "step":
+            steps.append(1)
+            if len(steps) == 4:  # the first wave's 4th step: worker 1 dies mid-episode
+                self.procs[1].kill()
+                self.procs[1].join()
+        return call(self, method, slots, args)
+
+    monkeypatch.setattr(WorkerEnvs, "call", killing_call)
+    saved = []
+    result = evaluate("h2r/PushT-PushT-v0", enc, FeatureLinear(enc.dim, 2), seeds, EvalSettings(**settings, workers=2),
+                      progress=False, on_episode=saved.append)
+    assert [e.pop("retried", None) is not None for e in result.episodes] == [True, True, False]
+    assert result.episodes == plain, "the rerun wave gives the episodes of an uninterrupted run"
+    assert sorted(e["seed"] for e in saved) == seeds, "every episode saved exactly once"
+
+    steps.clear()
+
+    def always_killing(self, method, slots, args=None):
+        if method == "step":
+            self.procs[0].kill()
+            self.procs[0].join()
+        return call(self, method, slots, args)
+
+    monkeypatch.setattr(WorkerEnvs, "call", always_killing)
+    with pytest.raises(EnvWorkerError, match="env worker 0 died"):
+        evaluate("h2r/PushT-PushT-v0", enc, FeatureLinear(enc.dim, 2), seeds[:1], EvalSettings(**settings, workers=2),
+                 progress=False)
