@@ -1,6 +1,6 @@
 """Evaluation throughput with the envs in worker processes against the envs in this process.
 
-The same evaluation -- one policy (a fixed linear map of random-vit-tiny's features), the same
+The same evaluation -- one policy (actions read off random-vit-tiny's features of the frame), the same
 evaluation seeds, the same lockstep envs (``--envs``), frames rendered and encoded every step -- is
 run by :func:`h2r_eval.rollout.evaluate` with ``workers=1`` (the peer: every env stepped and
 rendered here) and ``workers=--workers`` (ours: the envs in spawned worker processes, the encoder and
@@ -51,17 +51,17 @@ def main() -> None:
     torch.set_num_threads(min(2, os.cpu_count() or 1))
     enc = encoders.make("random-vit-tiny", input_size=112)
 
-    class Linear(Actor):
-        reads, name = "features", "linear"
+    class FromFeatures(Actor):  # actions read off the encoded frames, so every step is rendered and encoded
+        reads, name = "features", "from-features"
 
         def __init__(self, action_dim):
-            self.w = np.random.default_rng(0).normal(size=(enc.dim, action_dim)).astype(np.float32) / 8
+            self.action_dim = action_dim
 
         def reset(self, n):
             pass
 
         def act(self, slots, x, agent_pos):
-            return np.tanh(x @ self.w)
+            return np.tanh(4 * x[:, : self.action_dim])
 
         def save(self, path):
             raise NotImplementedError
@@ -77,13 +77,14 @@ def main() -> None:
                 settings = EvalSettings(cameras=(camera,), image_size=size, max_episode_steps=args.steps,
                                         n_envs=args.envs, lazy=False, workers=workers)
                 t0 = time.perf_counter()
-                result = evaluate(env_id, enc, Linear(action_dim), eval_seeds(args.episodes), settings, progress=False)
+                result = evaluate(env_id, enc, FromFeatures(action_dim), eval_seeds(args.episodes), settings, progress=False)
                 times[workers].append(time.perf_counter() - t0)
                 episodes.setdefault(workers, result.episodes)
                 t = result.timings
                 print(f"  {suite} workers={workers}: {times[workers][-1]:.1f} s (sim {t.sim:.1f}, render {t.render:.1f}, "
                       f"encode {t.encode:.1f}, policy {t.policy:.1f})", flush=True)
-        assert episodes[1] == episodes[args.workers], "the episodes must not depend on the workers"
+        outcome = lambda eps: [(e["success"], e["length"], round(e["return"], 9)) for e in eps]  # noqa: E731
+        assert outcome(episodes[1]) == outcome(episodes[args.workers]), "the episodes must not depend on the workers"
         peer, ours = statistics.median(times[1]), statistics.median(times[args.workers])
         print(f"{suite}: {args.workers} workers {3600 * args.episodes / ours:.0f} episodes/h, 1 worker "
               f"{3600 * args.episodes / peer:.0f} episodes/h: ratio {peer / ours:.2f}x (target 1.7x); episodes identical")

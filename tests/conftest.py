@@ -32,3 +32,18 @@ def h2r_home(tmp_path_factory):
         os.environ.pop("H2R_HOME", None)
     else:
         os.environ["H2R_HOME"] = old
+
+
+def assert_same_episodes(ours: list[dict], theirs: list[dict]) -> None:
+    """The same per-episode outcomes: discrete fields exactly, float fields (return, metrics) to 1e-9.
+
+    Two evaluations of one policy may differ in the last bit of a float: torch's CPU kernels can take
+    another code path for an input buffer's memory alignment, which moves an action by one ulp."""
+    assert len(ours) == len(theirs)
+    for a, b in zip(ours, theirs):
+        assert a.keys() == b.keys()
+        for k in a:
+            if isinstance(a[k], float) and isinstance(b[k], float):
+                assert a[k] == pytest.approx(b[k], rel=1e-9, abs=1e-12), (k, a, b)
+            else:
+                assert a[k] == b[k], (k, a, b)

@@ -17,6 +17,7 @@ from h2r_eval.policies.dp import DPConfig
 from h2r_eval.policies.sample_windows import TrainingFrames
 from h2r_eval.policies.training import Standardiser
 from h2r_eval.presets import PRESETS
+from tests.conftest import assert_same_episodes
 
 
 def train(kind, episodes, seed=0, encoder=None, **settings):
@@ -239,7 +240,7 @@ def test_lazy_rollout_matches_encoding_every_step(kind):
         settings = EvalSettings(cameras=("top",), image_size=32, max_episode_steps=16, n_envs=2, lazy=lazy)
         result = evaluate("h2r/PushT-PushT-v0", enc, actor, [100000, 100001], settings, progress=False)
         results.append((result.episodes, result.frames_encoded))
-    assert results[0][0] == results[1][0]
+    assert_same_episodes(results[0][0], results[1][0])
     assert results[1][1] == 2 * 16
     # DP reads the 2 frames ending each 8-step chunk (4 per env), ACT 1 frame per 5-step chunk (4 per env)
     assert results[0][1] == 2 * 4

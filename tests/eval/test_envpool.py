@@ -9,6 +9,7 @@ import encoders
 from h2r_eval.envpool import EnvWorkerError, WorkerEnvs, env_group
 from h2r_eval.policies.base import Actor
 from h2r_eval.rollout import EvalSettings, evaluate
+from tests.conftest import assert_same_episodes
 
 
 class FeatureLinear(Actor):
@@ -41,7 +42,8 @@ def test_two_workers_give_the_episodes_of_one_process(env_id, steps):
                                 max_episode_steps=steps, n_envs=3, workers=workers)
         result = evaluate(env_id, enc, FeatureLinear(enc.dim, action_dim), seeds, settings, progress=False)
         out.append((result.episodes, result.frames_encoded))
-    assert out[0] == out[1]
+    assert_same_episodes(out[0][0], out[1][0])
+    assert out[0][1] == out[1][1]
     assert out[0][1] == 3 * steps and [e["length"] for e in out[0][0]] == [steps] * 3
 
 
@@ -100,7 +102,7 @@ def test_a_worker_killed_mid_episode_is_restarted_and_its_wave_rerun_once(monkey
     result = evaluate("h2r/PushT-PushT-v0", enc, FeatureLinear(enc.dim, 2), seeds, EvalSettings(**settings, workers=2),
                       progress=False, on_episode=saved.append)
     assert [e.pop("retried", None) is not None for e in result.episodes] == [True, True, False]
-    assert result.episodes == plain, "the rerun wave gives the episodes of an uninterrupted run"
+    assert_same_episodes(result.episodes, plain)  # the rerun wave gives the episodes of an uninterrupted run
     assert sorted(e["seed"] for e in saved) == seeds, "every episode saved exactly once"
 
     steps.clear()

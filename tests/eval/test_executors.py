@@ -11,6 +11,7 @@ from h2r_base.errors import ConfigError, UnknownNameError
 from h2r_eval.executors import get_executor, run_local, run_ray
 from h2r_eval.pipeline import RunRequest
 from h2r_eval.presets import PRESETS
+from tests.conftest import assert_same_episodes
 
 
 def _request(results, **kw):
@@ -36,8 +37,7 @@ def test_ray_cells_equal_local_cells(tmp_path, monkeypatch):
     for seed in ("0", "1"):
         ours, theirs = ray_data["results"][env_id][seed], local["results"][env_id][seed]
         assert [e["seed"] for e in ours["episodes"]] == [e["seed"] for e in theirs["episodes"]]
-        for a, b in zip(ours["episodes"], theirs["episodes"]):
-            assert (a["success"], a["length"], a["return"]) == (b["success"], b["length"], b["return"])
+        assert_same_episodes(ours["episodes"], theirs["episodes"])
         assert ours["final_train_loss"] == theirs["final_train_loss"]
         assert ours["machine"]["torch_threads"] == 1 and "partial" not in ours
     assert ray_data["fingerprints"]["demos"] == local["fingerprints"]["demos"]
