@@ -5,8 +5,8 @@ are compared episode by episode. Success is ``info["is_success"]`` true at any s
 on success unless ``end_on_success=False``. An episode with a simulator warning is marked
 ``physics_error`` and counted as a failure. When an env worker dies or hangs (``--workers``), the
 workers are restarted and the wave is run once more from its resets; its episodes that had not
-finished carry ``retried`` (the reason), a second failure is an error. Each task's declared metrics (PushT's ``max_coverage``)
-are kept per episode.
+finished carry ``retried`` (the reason), a second failure is an error. Each task's declared metrics
+(PushT's ``max_coverage``) are kept per episode.
 
 The envs run with ``lazy_pixels``: frames are rendered only when the actor reads them
 (``actor.needs_observation()``; always for BC, at chunk boundaries for DP / ACT) and encoded for all
