@@ -49,12 +49,17 @@ def get_executor(name: str) -> Callable[..., RunRecord]:
     return EXECUTORS[name]
 
 
+def check_options(executor: str, options: dict[str, Any]) -> None:
+    """Refuse the ray executor's options (``address``, ``cpus_per_cell``, ``gpus_per_cell``) for another executor."""
+    given = [f"--{k.replace('_', '-')}" for k, v in options.items() if v is not None]
+    if executor != "ray" and given:
+        raise ConfigError(f"{', '.join(given)} apply to --executor ray (this run's executor: {executor})")
+
+
 @register_executor("local")
-def run_local(request: RunRequest, **unset: Any) -> RunRecord:
+def run_local(request: RunRequest, **options: Any) -> RunRecord:
     """The run in this process (:func:`h2r_eval.pipeline.run`); the ray executor's options must be unset."""
-    given = sorted(k for k, v in unset.items() if v is not None)
-    if given:
-        raise ConfigError(f"{', '.join(given)} apply to the ray executor, not local")
+    check_options("local", options)
     return run(request)
 
 

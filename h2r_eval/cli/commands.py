@@ -40,14 +40,12 @@ def _env_options(args) -> dict:
 
 
 def _executor(args):
-    """``--executor`` and its options as one ``execute(request) -> RunRecord``."""
-    from h2r_eval.executors import get_executor
+    """``--executor`` and its options as one ``execute(request) -> RunRecord`` (options checked now)."""
+    from h2r_eval.executors import check_options, get_executor
 
     execute = get_executor(args.executor)
     options = {"address": args.address, "cpus_per_cell": args.cpus_per_cell, "gpus_per_cell": args.gpus_per_cell}
-    if args.executor != "ray" and any(v is not None for v in options.values()):
-        given = [f"--{k.replace('_', '-')}" for k, v in options.items() if v is not None]
-        raise ConfigError(f"{', '.join(given)} apply to --executor ray (this run's executor: {args.executor})")
+    check_options(args.executor, options)
     return lambda request: execute(request, **options)
 
 

@@ -51,7 +51,7 @@ def test_executor_names_and_options_are_checked(tmp_path):
     assert get_executor("local") is run_local and get_executor("ray") is run_ray
     with pytest.raises(UnknownNameError, match="executor"):
         get_executor("slurm")
-    with pytest.raises(ConfigError, match="address apply to the ray executor"):
+    with pytest.raises(ConfigError, match="--address apply to --executor ray"):
         run_local(_request(tmp_path), address="auto")
 
 
