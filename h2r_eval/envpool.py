@@ -67,7 +67,7 @@ class LocalEnvs:
 
 def _worker(conn, env_id: str, kwargs: dict[str, Any], n: int) -> None:
     try:
-        envs = [_make(env_id, kwargs) for _ in range(n)]
+        envs = LocalEnvs(env_id, kwargs, n)  # this worker's share, addressed by local slot
     except Exception as err:  # noqa: BLE001  (reported to the parent, which raises it)
         conn.send(("error", f"making {env_id}: {type(err).__name__}: {err}"))
         return
@@ -81,12 +81,11 @@ def _worker(conn, env_id: str, kwargs: dict[str, Any], n: int) -> None:
             break
         method, local, args = msg
         try:
-            conn.send(("ok", [_call(envs[i], method, a) for i, a in zip(local, args)]))
+            conn.send(("ok", envs.call(method, local, args)))
         except Exception as err:  # noqa: BLE001
             tb = traceback.format_exc().strip().splitlines()[-1]
             conn.send(("error", f"{method} failed in an env worker: {type(err).__name__}: {err} ({tb})"))
-    for env in envs:
-        env.close()
+    envs.close()
 
 
 #: Seconds a worker may take to answer one call (making its envs, or one batch of resets, steps or
