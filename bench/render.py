@@ -19,7 +19,11 @@ RLBench re-makes (per env step with 3 cameras, front + left_shoulder + wrist at 
 actions): our env against the same robosuite scene (our objects and cameras) with robosuite's camera
 observations on, same actions, interleaved. Target: ours >= 2.5x faster.
 
-    python bench/render.py [--suite cortexbench|robomimic|rlbench] [--size 224] [--frames 200]
+UR5e + Robotiq replicas (per env step with 2 cameras, front + wrist at 128x128): our env against the
+same robosuite scene with robosuite's camera observations on, started from our env's state, same
+actions, interleaved. Target: ours >= 2.5x faster.
+
+    python bench/render.py [--suite cortexbench|robomimic|rlbench|ur5gripper] [--size 224] [--frames 200]
 """
 
 from __future__ import annotations
@@ -162,6 +166,55 @@ def measure_rlbench(env_id: str, frames: int, repeats: int) -> dict:
     return {"ours": ours_ms, "peer": peer_ms}
 
 
+def measure_ur5gripper(env_id: str, frames: int, repeats: int) -> dict:
+    import gymnasium as gym
+
+    import h2r_envs
+    from h2r_envs.robomimic.robosuite_setup import (
+        controller_config,
+        seeded_global_numpy,
+    )
+    from h2r_envs.ur5gripper.scene import MUJOCO_CAMERA, scene_class
+
+    spec = h2r_envs.get_spec(env_id)
+    cams = ("front", "wrist")
+    ours = gym.make(env_id, cameras=cams, image_size=128)
+    ours.reset(seed=0)
+    with seeded_global_numpy(0):
+        peer = scene_class()(spec.params, robots="UR5e", controller_configs=controller_config(), control_freq=20,
+                             ignore_done=True, horizon=10**6, has_renderer=False, has_offscreen_renderer=True,
+                             use_camera_obs=True, hard_reset=True, camera_names=[MUJOCO_CAMERA[c] for c in cams],
+                             camera_heights=128, camera_widths=128)
+        peer.reset()
+    mine = ours.unwrapped.robosuite_env
+    for name, body in mine.fixture_body.items():  # fixtures are posed in the model, cubes in the state
+        peer.sim.model.body_pos[peer.fixture_body[name]] = mine.sim.model.body_pos[body]
+        peer.sim.model.body_quat[peer.fixture_body[name]] = mine.sim.model.body_quat[body]
+    peer.sim.set_state_from_flattened(mine.sim.get_state().flatten())
+    peer.sim.forward()
+    rng = np.random.default_rng(0)
+    actions, last = {}, {}
+
+    def between():
+        actions["a"] = rng.uniform(-0.3, 0.3, 7).astype(np.float32)
+
+    def step_ours():
+        last["ours"] = ours.step(actions["a"])[0]["pixels"]
+
+    gl = peer.sim._render_context_offscreen.gl_ctx
+
+    def step_peer():
+        gl.make_current()  # see measure_robomimic
+        last["peer"] = peer.step(actions["a"].astype(np.float64))[0]
+
+    ours_ms, peer_ms, _ = interleaved_ms(step_ours, step_peer, frames=frames, repeats=repeats, between=between)
+    assert all(v.mean() > 10 for v in last["ours"].values()), "our renderer returned a blank frame"
+    assert last["peer"]["front_image"].mean() > 10, "robosuite returned a blank frame"
+    ours.close()
+    peer.close()
+    return {"ours": ours_ms, "peer": peer_ms}
+
+
 def _run_suite(suite: str, args) -> list[float]:
     import h2r_envs
 
@@ -183,7 +236,8 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=224)
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--suite", choices=("cortexbench", "robomimic", "rlbench"), help="one suite only (default: all)")
+    ap.add_argument("--suite", choices=("cortexbench", "robomimic", "rlbench", "ur5gripper"),
+                    help="one suite only (default: all)")
     ap.add_argument("--task", help=argparse.SUPPRESS)  # one task in this process (used by the driver)
     args = ap.parse_args()
     if args.task:
@@ -191,6 +245,8 @@ def main() -> None:
             print(json.dumps(measure_robomimic(args.task, min(args.frames, 100), args.repeats)))
         elif args.task.startswith("h2r/RLBench"):
             print(json.dumps(measure_rlbench(args.task, min(args.frames, 100), args.repeats)))
+        elif args.task.startswith("h2r/UR5Gripper"):
+            print(json.dumps(measure_ur5gripper(args.task, min(args.frames, 100), args.repeats)))
         else:
             print(json.dumps(measure(args.task, args.size, args.frames, args.repeats)))
         return
@@ -199,6 +255,7 @@ def main() -> None:
         "robomimic": ("ms per env step with 2 cameras at 84x84", "robosuite default", min(args.frames, 100), 2.5),
         "rlbench": ("ms per env step with 3 cameras at 128x128 (delta actions)", "robosuite cameras",
                     min(args.frames, 100), 2.5),
+        "ur5gripper": ("ms per env step with 2 cameras at 128x128", "robosuite cameras", min(args.frames, 100), 2.5),
     }
     for suite in [args.suite] if args.suite else list(tables):
         title, peer, frames, target = tables[suite]

@@ -1,0 +1,167 @@
+"""Simulated replicas of the paper's UR5e + Robotiq 2F-85 tasks on robosuite 1.5.1.
+
+Replicas, not the real set-ups (see :mod:`h2r_envs.ur5gripper.tasks`).
+
+* Actions: robosuite's 7-D ``[-1, 1]`` OSC pose delta (end-effector position and axis-angle, up to
+  5 cm and 0.5 rad per step) and the gripper (``-1`` open, ``+1`` closed), at 20 Hz.
+* Observation: ``pixels[<camera>]`` for ``front`` (the third-person view, the default) and ``wrist``
+  (robosuite's eye-in-hand camera), 128x128 by default, and ``agent_pos``: end-effector position (3),
+  quaternion (4, xyzw), the Robotiq's six joint positions. ``obs_mode="state"``: every cube's position
+  and quaternion, every fixture's position and yaw (sin, cos), the lid's hinge angle (CloseBox), then
+  robosuite's proprio-state.
+* Frames come from our :class:`~h2r_envs.rendering.MujocoCameras` (fast settings, collision geoms
+  hidden), not robosuite's camera observations.
+* ``reset(seed=s)`` fixes the episode: every object's position (uniform in its task region) and yaw
+  come from ``self.np_random``; robosuite's initial-joint noise from NumPy's global generator seeded
+  from it and restored afterwards.
+* ``info``: ``is_success`` and ``subgoals`` as the task declares them (``picked_up``: the target cube
+  held 3 cm above where it started; ``placed_in_bowl``: resting inside the bowl, not held;
+  ``stacked``; ``lid_closed``), computed from the simulator, never from pixels.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from h2r_envs.core import H2REnv
+from h2r_envs.lighting import SceneLighting
+from h2r_envs.rendering import MujocoCameras
+from h2r_envs.robomimic.robosuite_setup import (
+    COLLISION_GROUPS,
+    ROBOSUITE_KWARGS,
+    _quiet_robosuite,
+    controller_config,
+    mujoco_warnings,
+    seeded_global_numpy,
+)
+from h2r_envs.specs import task_spec
+from h2r_envs.ur5gripper.scene import MUJOCO_CAMERA, TABLE_OFFSET, scene_class
+from h2r_envs.ur5gripper.tasks import Readout
+
+#: Bounds of ``agent_pos`` (eef position in m, quaternion, Robotiq joints in rad): outside what the arm reaches.
+UR5_POS_LO = np.array([-3.0] * 3 + [-1.0] * 4 + [-2.0] * 6, np.float32)
+
+
+def _uniform(rng, region) -> np.ndarray:
+    x_lo, x_hi, y_lo, y_hi = region
+    return np.array([rng.uniform(x_lo, x_hi), rng.uniform(y_lo, y_hi)])
+
+
+class UR5GripperEnv(H2REnv):
+    """One UR5e + Robotiq task; see the module docstring for the contract details.
+
+    Args:
+        task: The task name (``PickCube``), fixed by the registered id.
+        **options: ``cameras``, ``image_size`` (default 128), ``lighting``, ``obs_mode``, ``lazy_pixels``,
+            ``render_mode``: see :class:`h2r_envs.core.H2REnv`.
+    """
+
+    def __init__(self, task: str, *, image_size: int = 128, **options):
+        spec = task_spec("ur5gripper", task)
+        super().__init__(spec, image_size=image_size, **options)
+        self.task = task
+        self._task = spec.params
+        _quiet_robosuite()
+        kwargs = {k: ROBOSUITE_KWARGS[k] for k in ("control_freq", "ignore_done")}
+        with seeded_global_numpy(0):
+            self._rs = scene_class()(self._task, robots="UR5e", controller_configs=controller_config(),
+                                     has_renderer=False, has_offscreen_renderer=False, use_camera_obs=False,
+                                     hard_reset=False, horizon=10**6, **kwargs)
+            self._obs = self._rs.reset()
+        self._model, self._data = self._rs.sim.model._model, self._rs.sim.data._data
+        # its GL context is made by the first frame, in the process that draws it
+        self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
+        self._scene_lighting = SceneLighting(self._model, self._data)
+        self._site = self._rs.robots[0].eef_site_id["right"]
+        self._start_z = {c.name: 0.0 for c in self._task.cubes}
+        self._build_spaces(7, spaces.Box(UR5_POS_LO, -UR5_POS_LO, dtype=np.float32),
+                           spaces.Box(-np.inf, np.inf, (len(self._state_vector()),), np.float32))
+
+    @property
+    def robosuite_env(self):
+        """The robosuite env inside (the expert reads its state)."""
+        return self._rs
+
+    def eef_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """End-effector site position and rotation matrix (world)."""
+        d = self._rs.sim.data
+        return np.array(d.site_xpos[self._site]), np.array(d.site_xmat[self._site]).reshape(3, 3)
+
+    # --- hooks ------------------------------------------------------------------------------------
+    def _sim_reset(self) -> None:
+        rs, t, rng = self._rs, self._task, self.np_random
+        with seeded_global_numpy(int(rng.integers(2**31))):
+            rs.reset()
+        for gripper in rs.robots[0].gripper.values():  # robosuite's soft reset keeps the last command
+            gripper.current_action = np.zeros_like(gripper.current_action)
+        poses = {}
+        for name, region in t.fixtures.items():
+            poses[name] = (TABLE_OFFSET + [*_uniform(rng, region), 0.0], float(rng.uniform(-t.yaw_range, t.yaw_range)))
+        for cube in t.cubes:
+            xy = _uniform(rng, cube.region)
+            if "box" in t.fixtures:  # the cube starts inside the box, on its bottom
+                box_pos, box_yaw = poses["box"]
+                c, s = np.cos(box_yaw), np.sin(box_yaw)
+                pos = box_pos + [c * xy[0] - s * xy[1], s * xy[0] + c * xy[1], 0.006]
+            else:
+                pos = TABLE_OFFSET + [*xy, 0.0]
+            poses[cube.name] = (pos, float(rng.uniform(-np.pi / 4, np.pi / 4)))
+        rs.place(poses)
+        # the solver's warm start is the one thing a soft reset keeps from the last episode, and the
+        # Robotiq's stiff linkage turns a 1e-12 difference there into 1e-5 after one step
+        self._data.qacc_warmstart[:] = 0.0
+        rs.sim.forward()
+        self._obs = rs._get_observations(force_update=True)
+        self._start_z = {c.name: float(rs.cube_pos(c.name)[2]) for c in t.cubes}
+        self._cameras.refresh()
+
+    def _sim_step(self, action: np.ndarray):
+        self._obs, _, _, _ = self._rs.step(action.astype(np.float64))
+        info = self._sim_evaluate()
+        return float(info["is_success"]), False, info
+
+    def readout(self) -> Readout:
+        """The simulator quantities the rubric reads."""
+        rs, t = self._rs, self._task
+        cubes = {c.name: rs.cube_pos(c.name) for c in t.cubes}
+        return Readout(cubes=cubes, lifted={n: float(p[2]) - self._start_z[n] for n, p in cubes.items()},
+                       grasped={n: rs.grasped(n) for n in cubes},
+                       bowl=rs.fixture_pose("bowl")[0] if "bowl" in t.fixtures else None,
+                       lid_angle=rs.hinge_angle() if "box" in t.fixtures else None)
+
+    def _sim_evaluate(self) -> dict[str, Any]:
+        r, t = self.readout(), self._task
+        subgoals = {k: bool(v) for k, v in t.subgoals(r, t).items()}
+        return {"is_success": bool(t.success(r, t)), "subgoals": subgoals}
+
+    def _render_camera(self, camera: str) -> np.ndarray:
+        return self._cameras.render(self._data, MUJOCO_CAMERA[camera])
+
+    def _agent_pos(self) -> np.ndarray:
+        o = self._obs
+        p = np.concatenate([o["robot0_eef_pos"], o["robot0_eef_quat"], o["robot0_gripper_qpos"]])
+        return np.clip(p.astype(np.float32), UR5_POS_LO, -UR5_POS_LO)
+
+    def _physics_warnings(self) -> int:
+        return mujoco_warnings(self._data)
+
+    def _state_vector(self) -> np.ndarray:
+        rs, t, d = self._rs, self._task, self._data
+        parts = [np.concatenate([rs.cube_pos(c.name), d.xquat[rs.cube_body[c.name]]]) for c in t.cubes]
+        for name in t.fixtures:
+            pos, rot = rs.fixture_pose(name)
+            yaw = np.arctan2(rot[1, 0], rot[0, 0])
+            parts.append(np.concatenate([pos, [np.sin(yaw), np.cos(yaw)]]))
+        if "box" in t.fixtures:
+            parts.append([rs.hinge_angle(), float(d.qvel[rs.hinge_qvel])])
+        return np.concatenate([*parts, self._obs["robot0_proprio-state"]]).astype(np.float32)
+
+    def privileged_state(self) -> np.ndarray:
+        return self._state_vector()
+
+    def close(self) -> None:
+        self._cameras.close()
+        self._rs.close()

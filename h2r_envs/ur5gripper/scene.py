@@ -1,0 +1,123 @@
+"""The robosuite side of the UR5e + Robotiq 2F-85 replicas: the arm at a table, cubes, a bowl, a box.
+
+:class:`TabletopScene` is a robosuite ``ManipulationEnv`` with robosuite's ``UR5e`` (its default
+gripper is the ``Robotiq85Gripper``). The cubes are robosuite ``BoxObject``\\ s with free joints; the
+bowl and the box are our MJCF files (``h2r_envs/assets/ur5gripper``) loaded as ``MujocoXMLObject``\\ s
+with no joint of their own (fixed in place, the box's lid on a hinge inside), posed per reset in
+the model (``body_pos`` / ``body_quat``) as robosuite's Door does. The env draws every pose from its
+own generator and calls :meth:`place`; robosuite's placement samplers are not used.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+
+import numpy as np
+
+from h2r_envs.ur5gripper.tasks import Cube, TabletopTask
+
+#: The third-person camera of the real set-up, as (position, look-at point) relative to the table's
+#: top centre (m): across the table from the arm, looking down at the workspace.
+FIXED_CAMERAS = {"front": ((0.22, 0.40, 0.42), (-0.08, -0.03, 0.0))}
+MUJOCO_CAMERA = {"front": "front", "wrist": "robot0_eye_in_hand"}
+TABLE_OFFSET = np.array([0.0, 0.0, 0.8])
+TABLE_SIZE = (0.8, 1.0, 0.05)
+
+
+def asset_path(name: str) -> str:
+    """File path of one of our MJCF models."""
+    return str(resources.files("h2r_envs") / "assets" / "ur5gripper" / name)
+
+
+def yaw_quat(yaw: float) -> np.ndarray:
+    """MuJoCo quaternion (w, x, y, z) of a turn by ``yaw`` about the vertical."""
+    return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+
+
+def scene_class():
+    """The robosuite env class (built on first use so that importing this module stays light)."""
+    from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
+    from robosuite.models.arenas import TableArena
+    from robosuite.models.objects import BoxObject, MujocoXMLObject
+    from robosuite.models.tasks import ManipulationTask
+
+    from h2r_envs.rlbench.scene import look_at_quat
+
+    class TabletopScene(ManipulationEnv):
+        """The UR5e, a table, the task's cubes and fixtures; see the module docstring."""
+
+        def __init__(self, task: TabletopTask, **kwargs):
+            self.task = task
+            self.table_offset = TABLE_OFFSET
+            super().__init__(base_types="default", **kwargs)
+
+        def _load_model(self):
+            super()._load_model()
+            robot = self.robots[0].robot_model
+            robot.set_base_xpos(robot.base_xpos_offset["table"](TABLE_SIZE[0]))
+            arena = TableArena(table_full_size=TABLE_SIZE, table_friction=(1.0, 5e-3, 1e-4),
+                               table_offset=TABLE_OFFSET)
+            arena.set_origin([0, 0, 0])
+            for cam, (pos, target) in FIXED_CAMERAS.items():
+                pos, target = TABLE_OFFSET + pos, TABLE_OFFSET + target
+                arena.set_camera(cam, pos, look_at_quat(pos, target), camera_attribs={"fovy": "45"})
+            self.cubes = {c.name: self._cube(c) for c in self.task.cubes}
+            self.fixtures = {name: MujocoXMLObject(asset_path(f"{name}.xml"), name=name, joints=None, obj_type="all",
+                                                   duplicate_collision_geoms=True)
+                             for name in self.task.fixtures}
+            self.model = ManipulationTask(mujoco_arena=arena, mujoco_robots=[robot],
+                                          mujoco_objects=[*self.cubes.values(), *self.fixtures.values()])
+
+        @staticmethod
+        def _cube(c: Cube):
+            return BoxObject(name=c.name, size=[c.half] * 3, rgba=[*c.rgba, 1.0], friction=(1.5, 5e-3, 1e-4),
+                             density=300.0)
+
+        def _setup_references(self):
+            super()._setup_references()
+            model = self.sim.model
+            self.cube_body = {n: model.body_name2id(o.root_body) for n, o in self.cubes.items()}
+            self.fixture_body = {n: model.body_name2id(o.root_body) for n, o in self.fixtures.items()}
+            if "box" in self.fixtures:
+                self.hinge_qpos = model.get_joint_qpos_addr("box_hinge")
+                self.hinge_qvel = model.get_joint_qvel_addr("box_hinge")
+                self.hinge_open = float(model.jnt_range[model.joint_name2id("box_hinge")][1])
+                lid = model.body_name2id("box_lid")
+                self.lid_geoms = [model.geom_id2name(i) for i in range(model.ngeom) if model.geom_bodyid[i] == lid]
+
+        def place(self, poses: dict[str, tuple[np.ndarray, float]]) -> None:
+            """Put every cube and fixture at its ``(world position of its base centre, yaw)``; the lid open."""
+            for name, (pos, yaw) in poses.items():
+                if name in self.cubes:
+                    centre = np.asarray(pos, float) + [0.0, 0.0, self.task.cube(name).half]
+                    self.sim.data.set_joint_qpos(self.cubes[name].joints[0], np.concatenate([centre, yaw_quat(yaw)]))
+                else:
+                    self.sim.model.body_pos[self.fixture_body[name]] = pos
+                    self.sim.model.body_quat[self.fixture_body[name]] = yaw_quat(yaw)
+            if "box" in self.fixtures:
+                self.sim.data.qpos[self.hinge_qpos] = self.hinge_open
+                self.sim.data.qvel[self.hinge_qvel] = 0.0
+
+        def cube_pos(self, name: str) -> np.ndarray:
+            return np.array(self.sim.data.body_xpos[self.cube_body[name]])
+
+        def cube_rot(self, name: str) -> np.ndarray:
+            return np.array(self.sim.data.body_xmat[self.cube_body[name]]).reshape(3, 3)
+
+        def fixture_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+            d = self.sim.data
+            return np.array(d.body_xpos[self.fixture_body[name]]), np.array(d.body_xmat[self.fixture_body[name]]).reshape(3, 3)
+
+        def hinge_angle(self) -> float:
+            return float(self.sim.data.qpos[self.hinge_qpos])
+
+        def grasped(self, name: str) -> bool:
+            return bool(self._check_grasp(gripper=self.robots[0].gripper["right"], object_geoms=self.cubes[name]))
+
+        def touching(self, name: str, other) -> bool:
+            return bool(self.check_contact(self.cubes[name], other))
+
+        def reward(self, action=None):
+            return 0.0
+
+    return TabletopScene
