@@ -2,8 +2,9 @@
 
 Replicas, not the real set-ups (see :mod:`h2r_envs.ur5gripper.tasks`).
 
-* Actions: robosuite's 7-D ``[-1, 1]`` OSC pose delta (end-effector position and axis-angle, up to
-  5 cm and 0.5 rad per step) and the gripper (``-1`` open, ``+1`` closed), at 20 Hz.
+* Actions: robosuite's ``[-1, 1]`` OSC pose delta (end-effector position and axis-angle, up to 5 cm
+  and 0.5 rad per step) and the gripper (``-1`` open, ``+1`` closed): 7-D, at 20 Hz. The LEAP hand
+  suite (:mod:`h2r_envs.ur5leap`) is this env with the hand's 16 joint targets instead (22-D).
 * Observation: ``pixels[<camera>]`` for ``front`` (the third-person view, the default) and ``wrist``
   (robosuite's eye-in-hand camera), 128x128 by default, and ``agent_pos``: end-effector position (3),
   quaternion (4, xyzw), the Robotiq's six joint positions. ``obs_mode="state"``: every cube's position
@@ -41,8 +42,11 @@ from h2r_envs.specs import task_spec
 from h2r_envs.ur5gripper.scene import MUJOCO_CAMERA, TABLE_OFFSET, scene_class
 from h2r_envs.ur5gripper.tasks import Readout
 
-#: Bounds of ``agent_pos`` (eef position in m, quaternion, Robotiq joints in rad): outside what the arm reaches.
-UR5_POS_LO = np.array([-3.0] * 3 + [-1.0] * 4 + [-2.0] * 6, np.float32)
+
+def agent_pos_low(n_gripper_joints: int) -> np.ndarray:
+    """Lower bounds of ``agent_pos`` (eef position in m, quaternion, gripper or hand joints in rad): outside
+    what the arm and the joints reach."""
+    return np.array([-3.0] * 3 + [-1.0] * 4 + [-3.2] * n_gripper_joints, np.float32)
 
 
 def _uniform(rng, region) -> np.ndarray:
@@ -59,15 +63,21 @@ class UR5GripperEnv(H2REnv):
             ``render_mode``: see :class:`h2r_envs.core.H2REnv`.
     """
 
+    #: The suite whose spec this class looks itself up in, and the robosuite gripper on the arm
+    #: (``None``: the UR5e's default, the Robotiq 2F-85).
+    suite = "ur5gripper"
+    gripper_type: str | None = None
+
     def __init__(self, task: str, *, image_size: int = 128, **options):
-        spec = task_spec("ur5gripper", task)
+        spec = task_spec(self.suite, task)
         super().__init__(spec, image_size=image_size, **options)
         self.task = task
         self._task = spec.params
         _quiet_robosuite()
         kwargs = {k: ROBOSUITE_KWARGS[k] for k in ("control_freq", "ignore_done")}
+        gripper = {} if self.gripper_type is None else {"gripper_types": self._register_gripper()}
         with seeded_global_numpy(0):
-            self._rs = scene_class()(self._task, robots="UR5e", controller_configs=controller_config(),
+            self._rs = scene_class()(self._task, robots="UR5e", controller_configs=controller_config(), **gripper,
                                      has_renderer=False, has_offscreen_renderer=False, use_camera_obs=False,
                                      hard_reset=False, horizon=10**6, **kwargs)
             self._obs = self._rs.reset()
@@ -77,8 +87,13 @@ class UR5GripperEnv(H2REnv):
         self._scene_lighting = SceneLighting(self._model, self._data)
         self._site = self._rs.robots[0].eef_site_id["right"]
         self._start_z = {c.name: 0.0 for c in self._task.cubes}
-        self._build_spaces(7, spaces.Box(UR5_POS_LO, -UR5_POS_LO, dtype=np.float32),
+        self._pos_lo = agent_pos_low(len(self._obs["robot0_gripper_qpos"]))
+        self._build_spaces(self._rs.action_dim, spaces.Box(self._pos_lo, -self._pos_lo, dtype=np.float32),
                            spaces.Box(-np.inf, np.inf, (len(self._state_vector()),), np.float32))
+
+    def _register_gripper(self) -> str:
+        """Make :attr:`gripper_type` known to robosuite (a subclass's own gripper model); returns its name."""
+        return self.gripper_type
 
     @property
     def robosuite_env(self):
@@ -127,10 +142,12 @@ class UR5GripperEnv(H2REnv):
         """The simulator quantities the rubric reads."""
         rs, t = self._rs, self._task
         cubes = {c.name: rs.cube_pos(c.name) for c in t.cubes}
-        return Readout(cubes=cubes, lifted={n: float(p[2]) - self._start_z[n] for n, p in cubes.items()},
-                       grasped={n: rs.grasped(n) for n in cubes},
+        box = "box" in t.fixtures
+        return Readout(cubes=cubes, up={n: rs.cube_rot(n)[:, 2] for n in cubes},
+                       lifted={n: float(p[2]) - self._start_z[n] for n, p in cubes.items()},
+                       grasped={n: rs.grasped(n) for n in cubes}, table_z=float(TABLE_OFFSET[2]),
                        bowl=rs.fixture_pose("bowl")[0] if "bowl" in t.fixtures else None,
-                       lid_angle=rs.hinge_angle() if "box" in t.fixtures else None)
+                       lid_angle=rs.hinge_angle() if box else None, lid_touched=box and rs.lid_touched())
 
     def _sim_evaluate(self) -> dict[str, Any]:
         r, t = self.readout(), self._task
@@ -143,7 +160,7 @@ class UR5GripperEnv(H2REnv):
     def _agent_pos(self) -> np.ndarray:
         o = self._obs
         p = np.concatenate([o["robot0_eef_pos"], o["robot0_eef_quat"], o["robot0_gripper_qpos"]])
-        return np.clip(p.astype(np.float32), UR5_POS_LO, -UR5_POS_LO)
+        return np.clip(p.astype(np.float32), self._pos_lo, -self._pos_lo)
 
     def _physics_warnings(self) -> int:
         return mujoco_warnings(self._data)

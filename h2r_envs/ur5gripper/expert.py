@@ -74,7 +74,7 @@ class TabletopExpert(Expert):
         return rz(wrap(yaw(self._rs.cube_rot(name)) - yaw(self._r0), math.pi / 2)) @ self._r0
 
     def gripper_still(self) -> bool:
-        q = np.array(self.env.agent_pos()[7:13])
+        q = np.array(self.env.agent_pos()[7:])  # the gripper's (or hand's) joints
         still = self._last_grip is not None and float(np.abs(q - self._last_grip).max()) < GRIPPER_STILL
         self._last_grip = q
         return still

@@ -25,13 +25,21 @@ TABLE_SIZE = (0.8, 1.0, 0.05)
 
 
 def asset_path(name: str) -> str:
-    """File path of one of our MJCF models."""
-    return str(resources.files("h2r_envs") / "assets" / "ur5gripper" / name)
+    """File path of one of our MJCF models (``ur5gripper/bowl.xml``)."""
+    return str(resources.files("h2r_envs") / "assets" / name)
 
 
 def yaw_quat(yaw: float) -> np.ndarray:
     """MuJoCo quaternion (w, x, y, z) of a turn by ``yaw`` about the vertical."""
     return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of two (w, x, y, z) quaternions."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
 
 
 def scene_class():
@@ -58,18 +66,22 @@ def scene_class():
             arena = TableArena(table_full_size=TABLE_SIZE, table_friction=(1.0, 5e-3, 1e-4),
                                table_offset=TABLE_OFFSET)
             arena.set_origin([0, 0, 0])
-            for cam, (pos, target) in FIXED_CAMERAS.items():
+            cameras = {**FIXED_CAMERAS, **({"front": self.task.front_camera} if self.task.front_camera else {})}
+            for cam, (pos, target) in cameras.items():
                 pos, target = TABLE_OFFSET + pos, TABLE_OFFSET + target
                 arena.set_camera(cam, pos, look_at_quat(pos, target), camera_attribs={"fovy": "45"})
             self.cubes = {c.name: self._cube(c) for c in self.task.cubes}
-            self.fixtures = {name: MujocoXMLObject(asset_path(f"{name}.xml"), name=name, joints=None, obj_type="all",
-                                                   duplicate_collision_geoms=True)
+            self.fixtures = {name: MujocoXMLObject(asset_path(f"{self.task.asset_dir}/{name}.xml"), name=name,
+                                                   joints=None, obj_type="all", duplicate_collision_geoms=True)
                              for name in self.task.fixtures}
             self.model = ManipulationTask(mujoco_arena=arena, mujoco_robots=[robot],
                                           mujoco_objects=[*self.cubes.values(), *self.fixtures.values()])
 
         @staticmethod
         def _cube(c: Cube):
+            if c.asset is not None:  # one of our objects, with a free joint
+                return MujocoXMLObject(asset_path(c.asset), name=c.name, joints="default", obj_type="all",
+                                       duplicate_collision_geoms=True)
             return BoxObject(name=c.name, size=[c.half] * 3, rgba=[*c.rgba, 1.0], friction=(1.5, 5e-3, 1e-4),
                              density=300.0)
 
@@ -77,6 +89,8 @@ def scene_class():
             super()._setup_references()
             model = self.sim.model
             self.cube_body = {n: model.body_name2id(o.root_body) for n, o in self.cubes.items()}
+            table = model.body_name2id("table")
+            self.table_geoms = [model.geom_id2name(i) for i in range(model.ngeom) if model.geom_bodyid[i] == table]
             self.fixture_body = {n: model.body_name2id(o.root_body) for n, o in self.fixtures.items()}
             if "box" in self.fixtures:
                 self.hinge_qpos = model.get_joint_qpos_addr("box_hinge")
@@ -89,13 +103,17 @@ def scene_class():
             """Put every cube and fixture at its ``(world position of its base centre, yaw)``; the lid open."""
             for name, (pos, yaw) in poses.items():
                 if name in self.cubes:
-                    centre = np.asarray(pos, float) + [0.0, 0.0, self.task.cube(name).half]
-                    self.sim.data.set_joint_qpos(self.cubes[name].joints[0], np.concatenate([centre, yaw_quat(yaw)]))
+                    cube = self.task.cube(name)
+                    centre = np.asarray(pos, float) + [0.0, 0.0, cube.half]
+                    quat = yaw_quat(yaw)
+                    if cube.lying:  # on its side: 90 degrees about x, then the yaw
+                        quat = _quat_mul(quat, np.array([np.sqrt(0.5), np.sqrt(0.5), 0.0, 0.0]))
+                    self.sim.data.set_joint_qpos(self.cubes[name].joints[0], np.concatenate([centre, quat]))
                 else:
                     self.sim.model.body_pos[self.fixture_body[name]] = pos
                     self.sim.model.body_quat[self.fixture_body[name]] = yaw_quat(yaw)
             if "box" in self.fixtures:
-                self.sim.data.qpos[self.hinge_qpos] = self.hinge_open
+                self.sim.data.qpos[self.hinge_qpos] = self.hinge_open if self.task.lid_open_at_start else 0.0
                 self.sim.data.qvel[self.hinge_qvel] = 0.0
 
         def cube_pos(self, name: str) -> np.ndarray:
@@ -111,8 +129,17 @@ def scene_class():
         def hinge_angle(self) -> float:
             return float(self.sim.data.qpos[self.hinge_qpos])
 
+        def lid_touched(self) -> bool:
+            """Any gripper or hand geom touches the box lid."""
+            return bool(self.check_contact(self.robots[0].gripper["right"], self.lid_geoms))
+
         def grasped(self, name: str) -> bool:
-            return bool(self._check_grasp(gripper=self.robots[0].gripper["right"], object_geoms=self.cubes[name]))
+            """The gripper holds the object: robosuite's check (both fingers' pads on it) for a two-finger
+            gripper; for a hand (``task.hand_grasp``), any hand geom on it with the object off the table."""
+            gripper, obj = self.robots[0].gripper["right"], self.cubes[name]
+            if self.task.hand_grasp:
+                return bool(self.check_contact(gripper, obj) and not self.check_contact(obj, self.table_geoms))
+            return bool(self._check_grasp(gripper=gripper, object_geoms=obj))
 
         def touching(self, name: str, other) -> bool:
             return bool(self.check_contact(self.cubes[name], other))

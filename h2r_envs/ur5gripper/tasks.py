@@ -43,14 +43,20 @@ Region = tuple[float, float, float, float]
 
 @dataclass(frozen=True)
 class Cube:
-    """One cube of a task."""
+    """One movable object of a task: a cube (robosuite's ``BoxObject``) or one of our MJCF objects."""
 
     name: str
     half: float
-    """Half its side (m)."""
+    """Half its side (m); for an MJCF object, the height of its origin above the table when it rests."""
     rgba: tuple[float, float, float]
     region: Region
     """Where it starts; a cube in the box starts at the box's centre instead, within ``region`` of it."""
+    asset: str | None = None
+    """An MJCF file under ``h2r_envs/assets`` (``ur5leap/chicken.xml``) with a free joint; ``None``: a cube."""
+    lying: bool = False
+    """Starts on its side: turned 90 degrees about the horizontal x axis before its yaw."""
+    rest_upright: float | None = None
+    """Height (m) of its origin above the table when it stands upright (for one that starts lying)."""
 
 
 @dataclass(frozen=True)
@@ -59,13 +65,19 @@ class Readout:
 
     cubes: dict[str, np.ndarray]
     """Cube centres (world, m)."""
+    up: dict[str, np.ndarray]
+    """Each movable object's local z axis in the world (its "up")."""
     lifted: dict[str, float]
     """How far (m) each cube is above where it started."""
     grasped: dict[str, bool]
+    table_z: float
+    """The table top's height (world, m)."""
     bowl: np.ndarray | None
     """The bowl's base centre (world), if the task has one."""
     lid_angle: float | None
     """The box lid's hinge angle (rad, 0 = shut), if the task has a box."""
+    lid_touched: bool = False
+    """The hand or gripper touches the box lid."""
 
 
 @dataclass(frozen=True)
@@ -81,6 +93,16 @@ class TabletopTask:
     """Cubes and fixtures are turned uniformly within +- this (rad)."""
     subgoals: Callable[[Readout, "TabletopTask"], dict[str, bool]]
     success: Callable[[Readout, "TabletopTask"], bool]
+    asset_dir: str = "ur5gripper"
+    """Where the fixtures' MJCF files are (under ``h2r_envs/assets``): ``<fixture>.xml``."""
+    lid_open_at_start: bool = True
+    """The box lid starts open (at its upper limit) or shut."""
+    front_camera: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
+    """The ``front`` camera's (position, look-at point) relative to the table's top centre (m); ``None``:
+    the scene's default."""
+    hand_grasp: bool = False
+    """A hand holds an object when it touches it and the object is off the table (robosuite's grasp
+    check asks for both pads of a two-finger gripper)."""
 
     def cube(self, name: str) -> Cube:
         return next(c for c in self.cubes if c.name == name)

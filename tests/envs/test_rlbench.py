@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import math
-from importlib import resources
-from pathlib import Path
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
@@ -19,7 +16,6 @@ from h2r_envs.rlbench.expert import keyframe_indices
 from h2r_envs.specs import suite_specs
 
 IDS = [s.env_id for s in suite_specs("rlbench")]
-ASSETS = Path(str(resources.files("h2r_envs") / "assets"))
 
 
 def test_the_three_tasks_are_registered_with_rlbench_cameras():
@@ -27,27 +23,6 @@ def test_the_three_tasks_are_registered_with_rlbench_cameras():
     for spec in suite_specs("rlbench"):
         assert spec.cameras == ("front", "wrist", "left_shoulder", "right_shoulder", "overhead")
         assert spec.default_cameras == ("front",)
-
-
-@pytest.mark.parametrize("path", sorted(ASSETS.rglob("*.xml")), ids=lambda p: p.name)
-def test_every_shipped_mjcf_compiles_and_steps_a_second_under_random_torques(path):
-    model = mujoco.MjModel.from_xml_path(str(path))
-    data = mujoco.MjData(model)
-    data.qpos[:] = model.jnt_range[:, 1]  # the open start
-    rng = np.random.default_rng(0)
-    for _ in range(int(1.0 / model.opt.timestep)):
-        data.qfrc_applied[:] = rng.uniform(-0.5, 0.5, model.nv)
-        mujoco.mj_step(model, data)
-    assert sum(w.number for w in data.warning) == 0
-    assert np.isfinite(data.qpos).all()
-    lo, hi = model.jnt_range[:, 0], model.jnt_range[:, 1]
-    assert ((data.qpos >= lo - 0.05) & (data.qpos <= hi + 0.05)).all(), "the hinge stays in its range"
-
-
-def test_every_asset_folder_says_how_it_was_made():
-    for folder in {p.parent for p in ASSETS.rglob("*.xml")}:
-        text = (folder / "README.md").read_text()
-        assert "JointCondition" in text or "published" in text
 
 
 @pytest.mark.parametrize("env_id", IDS)

@@ -118,3 +118,19 @@ def test_the_open_lid_stays_open_and_falls_shut_once_past_upright():
     for _ in range(30):
         *_, info = env.step(still)
     assert rs.hinge_angle() < 0.1 and info["subgoals"]["lid_closed"]
+
+
+def test_lighting_shifts_the_frames_and_never_the_task():
+    frames, states = {}, {}
+    for mode in ("default", "disturbed", "randomized"):
+        env = gym.make(IDS[0], image_size=48, lighting=mode)
+        obs, _ = env.reset(seed=2)
+        frames[mode], states[mode] = obs["pixels"]["front"].astype(int), env.unwrapped.privileged_state()
+        if mode == "randomized":
+            other, _ = env.reset(seed=5)
+            assert not np.array_equal(other["pixels"]["front"], obs["pixels"]["front"])
+        env.close()
+    assert frames["disturbed"].mean() < frames["default"].mean()
+    assert not np.array_equal(frames["randomized"], frames["default"])
+    np.testing.assert_array_equal(states["default"], states["disturbed"])
+    np.testing.assert_array_equal(states["default"], states["randomized"])

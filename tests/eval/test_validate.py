@@ -62,7 +62,8 @@ def test_a_scored_task_is_judged_by_its_score():
 @pytest.mark.slow
 @pytest.mark.parametrize(("suite", "policy", "extra"), [("cortexbench", "bc", []), ("pusht", "dp", []),
                                                         ("robomimic", "bc", ["--tasks", "Lift"]),
-                                                        ("rlbench", "bc", ["--tasks", "CloseBox"])])
+                                                        ("rlbench", "bc", ["--tasks", "CloseBox"]),
+                                                        ("ur5gripper", "act", ["--tasks", "PickCube"])])
 def test_validate_command_smoke_per_suite(tmp_path, capsys, suite, policy, extra):
     from h2r_eval.cli import main
 

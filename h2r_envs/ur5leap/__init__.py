@@ -1,0 +1,1 @@
+"""UR5e + LEAP hand replicas of the paper's real dexterous-hand tasks."""
