@@ -19,11 +19,11 @@ RLBench re-makes (per env step with 3 cameras, front + left_shoulder + wrist at 
 actions): our env against the same robosuite scene (our objects and cameras) with robosuite's camera
 observations on, same actions, interleaved. Target: ours >= 2.5x faster.
 
-UR5e + Robotiq replicas (per env step with 2 cameras, front + wrist at 128x128): our env against the
-same robosuite scene with robosuite's camera observations on, started from our env's state, same
-actions, interleaved. Target: ours >= 2.5x faster.
+UR5e replicas (per env step at 128x128: front + wrist with the Robotiq, front with the LEAP hand):
+our env against the same robosuite scene with robosuite's camera observations on, started from our
+env's state, same actions, interleaved. Target: ours >= 2.5x faster.
 
-    python bench/render.py [--suite cortexbench|robomimic|rlbench|ur5gripper] [--size 224] [--frames 200]
+    python bench/render.py [--suite cortexbench|robomimic|rlbench|ur5gripper|ur5leap] [--size 224] [--frames 200]
 """
 
 from __future__ import annotations
@@ -166,7 +166,7 @@ def measure_rlbench(env_id: str, frames: int, repeats: int) -> dict:
     return {"ours": ours_ms, "peer": peer_ms}
 
 
-def measure_ur5gripper(env_id: str, frames: int, repeats: int) -> dict:
+def measure_ur5(env_id: str, frames: int, repeats: int) -> dict:
     import gymnasium as gym
 
     import h2r_envs
@@ -177,11 +177,13 @@ def measure_ur5gripper(env_id: str, frames: int, repeats: int) -> dict:
     from h2r_envs.ur5gripper.scene import MUJOCO_CAMERA, scene_class
 
     spec = h2r_envs.get_spec(env_id)
-    cams = ("front", "wrist")
+    cams = spec.cameras  # front + wrist (gripper), front (LEAP hand)
     ours = gym.make(env_id, cameras=cams, image_size=128)
     ours.reset(seed=0)
+    u = ours.unwrapped
+    gripper = {} if u.gripper_type is None else {"gripper_types": u.gripper_type}
     with seeded_global_numpy(0):
-        peer = scene_class()(spec.params, robots="UR5e", controller_configs=controller_config(), control_freq=20,
+        peer = scene_class()(spec.params, robots="UR5e", controller_configs=controller_config(), control_freq=20, **gripper,
                              ignore_done=True, horizon=10**6, has_renderer=False, has_offscreen_renderer=True,
                              use_camera_obs=True, hard_reset=True, camera_names=[MUJOCO_CAMERA[c] for c in cams],
                              camera_heights=128, camera_widths=128)
@@ -196,7 +198,7 @@ def measure_ur5gripper(env_id: str, frames: int, repeats: int) -> dict:
     actions, last = {}, {}
 
     def between():
-        actions["a"] = rng.uniform(-0.3, 0.3, 7).astype(np.float32)
+        actions["a"] = rng.uniform(-0.3, 0.3, ours.action_space.shape).astype(np.float32)
 
     def step_ours():
         last["ours"] = ours.step(actions["a"])[0]["pixels"]
@@ -236,7 +238,7 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=224)
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--suite", choices=("cortexbench", "robomimic", "rlbench", "ur5gripper"),
+    ap.add_argument("--suite", choices=("cortexbench", "robomimic", "rlbench", "ur5gripper", "ur5leap"),
                     help="one suite only (default: all)")
     ap.add_argument("--task", help=argparse.SUPPRESS)  # one task in this process (used by the driver)
     args = ap.parse_args()
@@ -245,8 +247,8 @@ def main() -> None:
             print(json.dumps(measure_robomimic(args.task, min(args.frames, 100), args.repeats)))
         elif args.task.startswith("h2r/RLBench"):
             print(json.dumps(measure_rlbench(args.task, min(args.frames, 100), args.repeats)))
-        elif args.task.startswith("h2r/UR5Gripper"):
-            print(json.dumps(measure_ur5gripper(args.task, min(args.frames, 100), args.repeats)))
+        elif args.task.startswith("h2r/UR5"):
+            print(json.dumps(measure_ur5(args.task, min(args.frames, 100), args.repeats)))
         else:
             print(json.dumps(measure(args.task, args.size, args.frames, args.repeats)))
         return
@@ -256,6 +258,7 @@ def main() -> None:
         "rlbench": ("ms per env step with 3 cameras at 128x128 (delta actions)", "robosuite cameras",
                     min(args.frames, 100), 2.5),
         "ur5gripper": ("ms per env step with 2 cameras at 128x128", "robosuite cameras", min(args.frames, 100), 2.5),
+        "ur5leap": ("ms per env step with 1 camera at 128x128", "robosuite cameras", min(args.frames, 100), 2.5),
     }
     for suite in [args.suite] if args.suite else list(tables):
         title, peer, frames, target = tables[suite]
