@@ -143,11 +143,17 @@ def measure_rlbench(env_id: str, frames: int, repeats: int) -> dict:
         peer.reset()
     peer.place(*ours.unwrapped.robosuite_env.object_pose)
     peer.sim.forward()
+    return _steps_side_by_side(ours, peer, frames, repeats)
+
+
+def _steps_side_by_side(ours, peer, frames: int, repeats: int) -> dict:
+    """ms per step of our env (pixels) and of a robosuite env with its camera observations, same random
+    actions, interleaved; both closed afterwards."""
     rng = np.random.default_rng(0)
     actions, last = {}, {}
 
     def between():
-        actions["a"] = rng.uniform(-0.3, 0.3, 7).astype(np.float32)
+        actions["a"] = rng.uniform(-0.3, 0.3, ours.action_space.shape).astype(np.float32)
 
     def step_ours():
         last["ours"] = ours.step(actions["a"])[0]["pixels"]
@@ -194,27 +200,7 @@ def measure_ur5(env_id: str, frames: int, repeats: int) -> dict:
         peer.sim.model.body_quat[peer.fixture_body[name]] = mine.sim.model.body_quat[body]
     peer.sim.set_state_from_flattened(mine.sim.get_state().flatten())
     peer.sim.forward()
-    rng = np.random.default_rng(0)
-    actions, last = {}, {}
-
-    def between():
-        actions["a"] = rng.uniform(-0.3, 0.3, ours.action_space.shape).astype(np.float32)
-
-    def step_ours():
-        last["ours"] = ours.step(actions["a"])[0]["pixels"]
-
-    gl = peer.sim._render_context_offscreen.gl_ctx
-
-    def step_peer():
-        gl.make_current()  # see measure_robomimic
-        last["peer"] = peer.step(actions["a"].astype(np.float64))[0]
-
-    ours_ms, peer_ms, _ = interleaved_ms(step_ours, step_peer, frames=frames, repeats=repeats, between=between)
-    assert all(v.mean() > 10 for v in last["ours"].values()), "our renderer returned a blank frame"
-    assert last["peer"]["front_image"].mean() > 10, "robosuite returned a blank frame"
-    ours.close()
-    peer.close()
-    return {"ours": ours_ms, "peer": peer_ms}
+    return _steps_side_by_side(ours, peer, frames, repeats)
 
 
 def _run_suite(suite: str, args) -> list[float]:

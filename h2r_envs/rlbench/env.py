@@ -48,6 +48,7 @@ from h2r_envs.robomimic.robosuite_setup import (
     COLLISION_GROUPS,
     PANDA_POS_LO,
     ROBOSUITE_KWARGS,
+    RobosuiteAccess,
     _quiet_robosuite,
     controller_config,
     mujoco_warnings,
@@ -81,7 +82,7 @@ def decode_keyframe(action: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     return centre + a[:3] * half, from_rotvec(a[3:6] * ROT_SCALE) @ R_REF, (1.0 if a[6] >= 0 else -1.0)
 
 
-class RLBenchEnv(H2REnv):
+class RLBenchEnv(RobosuiteAccess, H2REnv):
     """One RLBench-style task; see the module docstring for the contract details.
 
     Args:
@@ -120,17 +121,7 @@ class RLBenchEnv(H2REnv):
         self._build_spaces(7, spaces.Box(PANDA_POS_LO, -PANDA_POS_LO, dtype=np.float32),
                            spaces.Box(-np.inf, np.inf, (len(self._state_vector()),), np.float32))
 
-    @property
-    def robosuite_env(self):
-        """The robosuite env inside (the expert reads its state)."""
-        return self._rs
-
     # --- geometry the expert reads ----------------------------------------------------------------
-    def eef_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        """End-effector site position and rotation matrix (world)."""
-        d = self._rs.sim.data
-        return np.array(d.site_xpos[self._site]), np.array(d.site_xmat[self._site]).reshape(3, 3)
-
     def hinge_frame(self) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
         """``(anchor, axis, angle, tab position)`` of the object's hinge (world)."""
         rs, d = self._rs, self._data
@@ -140,10 +131,7 @@ class RLBenchEnv(H2REnv):
     # --- hooks ------------------------------------------------------------------------------------
     def _sim_reset(self) -> None:
         rs, t, rng = self._rs, self._task, self.np_random
-        with seeded_global_numpy(int(rng.integers(2**31))):
-            rs.reset()
-        for gripper in rs.robots[0].gripper.values():  # robosuite's soft reset keeps the last command
-            gripper.current_action = np.zeros_like(gripper.current_action)
+        self._soft_reset(rng)
         xy = np.array(t.center) + rng.uniform(-1.0, 1.0, 2) * np.array(t.xy_range)
         rs.place(TABLE_OFFSET + np.array([xy[0], xy[1], 0.0]), float(rng.uniform(-t.yaw_range, t.yaw_range)))
         rs.sim.forward()

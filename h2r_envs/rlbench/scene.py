@@ -13,6 +13,7 @@ from importlib import resources
 import numpy as np
 
 from h2r_envs.rlbench.tasks import HingedTask
+from h2r_envs.robomimic.robosuite_setup import table_scene
 
 #: RLBench's four fixed cameras, as (position, look-at point) relative to the table's top centre (m).
 #: ``wrist`` is the Panda's own eye-in-hand camera.
@@ -27,20 +28,6 @@ TABLE_OFFSET = np.array([0.0, 0.0, 0.8])
 TABLE_SIZE = (0.8, 1.0, 0.05)
 
 
-def look_at_quat(pos: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """MuJoCo camera quaternion (w, x, y, z) for a camera at ``pos`` looking at ``target``, upright."""
-    import mujoco
-
-    z = np.asarray(pos, float) - np.asarray(target, float)
-    z /= np.linalg.norm(z)
-    x = np.cross([0.0, 0.0, 1.0], z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.stack([x, y, z], axis=1).ravel())
-    return quat
-
-
 def asset_path(name: str) -> str:
     """File path of one of our MJCF models."""
     return str(resources.files("h2r_envs") / "assets" / "rlbench" / name)
@@ -49,7 +36,6 @@ def asset_path(name: str) -> str:
 def scene_class():
     """The robosuite env class (built on first use so that importing this module stays light)."""
     from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
-    from robosuite.models.arenas import TableArena
     from robosuite.models.objects import MujocoXMLObject
     from robosuite.models.tasks import ManipulationTask
 
@@ -65,13 +51,7 @@ def scene_class():
         def _load_model(self):
             super()._load_model()
             robot = self.robots[0].robot_model
-            robot.set_base_xpos(robot.base_xpos_offset["table"](TABLE_SIZE[0]))
-            arena = TableArena(table_full_size=TABLE_SIZE, table_friction=(1.0, 5e-3, 1e-4),
-                               table_offset=TABLE_OFFSET)
-            arena.set_origin([0, 0, 0])
-            for cam, (pos, target) in FIXED_CAMERAS.items():
-                pos, target = TABLE_OFFSET + pos, TABLE_OFFSET + target
-                arena.set_camera(cam, pos, look_at_quat(pos, target), camera_attribs={"fovy": "45"})
+            arena = table_scene(robot, TABLE_SIZE, TABLE_OFFSET, FIXED_CAMERAS)
             self.hinged = MujocoXMLObject(asset_path(self.task.asset), name=self.object_name, joints=None,
                                           obj_type="all", duplicate_collision_geoms=True)
             self.model = ManipulationTask(mujoco_arena=arena, mujoco_robots=[robot], mujoco_objects=[self.hinged])

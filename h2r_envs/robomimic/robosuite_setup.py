@@ -151,6 +151,56 @@ def panda_agent_pos(obs: dict) -> np.ndarray:
     return np.clip(p.astype(np.float32), PANDA_POS_LO, -PANDA_POS_LO)
 
 
+def look_at_quat(pos: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """MuJoCo camera quaternion (w, x, y, z) for a camera at ``pos`` looking at ``target``, upright."""
+    import mujoco
+
+    z = np.asarray(pos, float) - np.asarray(target, float)
+    z /= np.linalg.norm(z)
+    x = np.cross([0.0, 0.0, 1.0], z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.stack([x, y, z], axis=1).ravel())
+    return quat
+
+
+def table_scene(robot_model, table_size, table_offset: np.ndarray, cameras: dict, fovy: float = 45.0):
+    """robosuite's ``TableArena`` of ``table_size`` at ``table_offset`` with the robot at its edge and one
+    camera per ``cameras`` entry (``name: (position, look-at point)`` relative to the table's top centre)."""
+    from robosuite.models.arenas import TableArena
+
+    robot_model.set_base_xpos(robot_model.base_xpos_offset["table"](table_size[0]))
+    arena = TableArena(table_full_size=table_size, table_friction=(1.0, 5e-3, 1e-4), table_offset=table_offset)
+    arena.set_origin([0, 0, 0])
+    for cam, (pos, target) in cameras.items():
+        pos, target = table_offset + pos, table_offset + target
+        arena.set_camera(cam, pos, look_at_quat(pos, target), camera_attribs={"fovy": f"{fovy:g}"})
+    return arena
+
+
+class RobosuiteAccess:
+    """What the experts read of a robosuite-backed env (``self._rs``, the arm's end-effector site ``self._site``)."""
+
+    @property
+    def robosuite_env(self):
+        """The robosuite env inside (experts and the dataset import read its state)."""
+        return self._rs
+
+    def eef_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """End-effector site position and rotation matrix (world)."""
+        d = self._rs.sim.data
+        return np.array(d.site_xpos[self._site]), np.array(d.site_xmat[self._site]).reshape(3, 3)
+
+    def _soft_reset(self, rng: np.random.Generator) -> None:
+        """robosuite's soft reset, its global-NumPy draws (initial-joint noise) seeded from ``rng``, and the
+        grippers' integrated command, which that reset keeps from the last episode, zeroed."""
+        with seeded_global_numpy(int(rng.integers(2**31))):
+            self._rs.reset()
+        for gripper in self._rs.robots[0].gripper.values():
+            gripper.current_action = np.zeros_like(gripper.current_action)
+
+
 def mujoco_warnings(data) -> int:
     """MuJoCo warnings raised in ``data`` (an ``MjData``) since its last reset."""
     return int(sum(w.number for w in data.warning))

@@ -33,6 +33,7 @@ from h2r_envs.rendering import MujocoCameras
 from h2r_envs.robomimic.robosuite_setup import (
     COLLISION_GROUPS,
     ROBOSUITE_KWARGS,
+    RobosuiteAccess,
     _quiet_robosuite,
     controller_config,
     mujoco_warnings,
@@ -54,7 +55,7 @@ def _uniform(rng, region) -> np.ndarray:
     return np.array([rng.uniform(x_lo, x_hi), rng.uniform(y_lo, y_hi)])
 
 
-class UR5GripperEnv(H2REnv):
+class UR5GripperEnv(RobosuiteAccess, H2REnv):
     """One UR5e + Robotiq task; see the module docstring for the contract details.
 
     Args:
@@ -95,23 +96,10 @@ class UR5GripperEnv(H2REnv):
         """Make :attr:`gripper_type` known to robosuite (a subclass's own gripper model); returns its name."""
         return self.gripper_type
 
-    @property
-    def robosuite_env(self):
-        """The robosuite env inside (the expert reads its state)."""
-        return self._rs
-
-    def eef_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        """End-effector site position and rotation matrix (world)."""
-        d = self._rs.sim.data
-        return np.array(d.site_xpos[self._site]), np.array(d.site_xmat[self._site]).reshape(3, 3)
-
     # --- hooks ------------------------------------------------------------------------------------
     def _sim_reset(self) -> None:
         rs, t, rng = self._rs, self._task, self.np_random
-        with seeded_global_numpy(int(rng.integers(2**31))):
-            rs.reset()
-        for gripper in rs.robots[0].gripper.values():  # robosuite's soft reset keeps the last command
-            gripper.current_action = np.zeros_like(gripper.current_action)
+        self._soft_reset(rng)
         poses = {}
         for name, region in t.fixtures.items():
             poses[name] = (TABLE_OFFSET + [*_uniform(rng, region), 0.0], float(rng.uniform(-t.yaw_range, t.yaw_range)))

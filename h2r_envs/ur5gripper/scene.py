@@ -45,11 +45,10 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def scene_class():
     """The robosuite env class (built on first use so that importing this module stays light)."""
     from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
-    from robosuite.models.arenas import TableArena
     from robosuite.models.objects import BoxObject, MujocoXMLObject
     from robosuite.models.tasks import ManipulationTask
 
-    from h2r_envs.rlbench.scene import look_at_quat
+    from h2r_envs.robomimic.robosuite_setup import table_scene
 
     class TabletopScene(ManipulationEnv):
         """The UR5e, a table, the task's cubes and fixtures; see the module docstring."""
@@ -62,14 +61,8 @@ def scene_class():
         def _load_model(self):
             super()._load_model()
             robot = self.robots[0].robot_model
-            robot.set_base_xpos(robot.base_xpos_offset["table"](TABLE_SIZE[0]))
-            arena = TableArena(table_full_size=TABLE_SIZE, table_friction=(1.0, 5e-3, 1e-4),
-                               table_offset=TABLE_OFFSET)
-            arena.set_origin([0, 0, 0])
             cameras = {**FIXED_CAMERAS, **({"front": self.task.front_camera} if self.task.front_camera else {})}
-            for cam, (pos, target) in cameras.items():
-                pos, target = TABLE_OFFSET + pos, TABLE_OFFSET + target
-                arena.set_camera(cam, pos, look_at_quat(pos, target), camera_attribs={"fovy": "45"})
+            arena = table_scene(robot, TABLE_SIZE, TABLE_OFFSET, cameras)
             self.cubes = {c.name: self._cube(c) for c in self.task.cubes}
             self.fixtures = {name: MujocoXMLObject(asset_path(f"{self.task.asset_dir}/{name}.xml"), name=name,
                                                    joints=None, obj_type="all", duplicate_collision_geoms=True)

@@ -28,12 +28,18 @@ print(h.hexdigest())
 """
 
 
-def _digest(env_id: str, seed: int, options: dict) -> str:
+def _digests(env_id: str, seeds: list[int], options: dict) -> list[str]:
+    """The digest of each seed's episode, each in its own process (run side by side)."""
     # a keyframe action runs up to 100 control steps: 8 of them are as much simulation as 50 steps elsewhere
     steps = 8 if "/RLBench-" in env_id and options.get("action_mode", "keyframe") == "keyframe" else 50
-    out = subprocess.run([sys.executable, "-c", SCRIPT, env_id, str(seed), json.dumps(options), str(steps)],
-                         capture_output=True, text=True, check=True)
-    return out.stdout.strip().splitlines()[-1]
+    procs = [subprocess.Popen([sys.executable, "-c", SCRIPT, env_id, str(seed), json.dumps(options), str(steps)],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for seed in seeds]
+    out = []
+    for proc in procs:
+        stdout, stderr = proc.communicate(timeout=600)
+        assert proc.returncode == 0, stderr[-2000:]
+        out.append(stdout.strip().splitlines()[-1])
+    return out
 
 
 #: Every id with its defaults, plus the other action mode of the suites that have two.
@@ -42,6 +48,6 @@ CASES = [(i, {}) for i in h2r_ids()] + [(i, {"action_mode": "delta"}) for i in h
 
 @pytest.mark.parametrize(("env_id", "options"), CASES, ids=[i + "".join(f"-{v}" for v in o.values()) for i, o in CASES])
 def test_two_processes_same_pixels(env_id, options):
-    first, second = _digest(env_id, 7, options), _digest(env_id, 7, options)
+    first, second, other = _digests(env_id, [7, 7, 8], options)
     assert first == second
-    assert _digest(env_id, 8, options) != first, "a different seed must give a different episode"
+    assert other != first, "a different seed must give a different episode"
