@@ -91,18 +91,20 @@ def test_no_run_shows_what_results_hold_and_refuses_mixed_fingerprints(il_res, t
     assert any(c.marked for c in marked.cells.values()) and "‡" in render(marked, "text")
 
 
-@pytest.mark.parametrize("table", ["sub_goal", "light", "uva_backbone", "ablation"])
-def test_tables_whose_envs_do_not_exist_yet_print_the_paper(table, tmp_path, capsys):
+@pytest.mark.parametrize("table", ["sub_goal", "real_world", "uva_backbone", "ablation"])
+def test_tables_print_the_paper_beside_what_results_hold(table, tmp_path, capsys):
     assert main(["table", table, "--preset", "smoke", "--stand-in", "random-vit-tiny", "--results", str(tmp_path),
-                 "--no-progress"]) == 0
+                 "--no-run", "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert get_table_spec(table).caption.split(" (")[0][:30] in out
     if table == "sub_goal":
         assert "Pick up the cube" in out and "(9/20)" in out and "(13/20)" in out
     elif table == "uva_backbone":
         assert "unsupported here: the UVA policy" in out and "(0.20)" in out
+    elif table == "real_world":  # the dual-arm Franka replicas are not registered yet
+        assert "needs" in out and "h2r/DualFranka-PlaceToy-v0" in out
     else:
-        assert "needs" in out
+        assert "needs" not in out, "every env of the table is registered"
     assert (tmp_path / "tables" / f"{table}.json").is_file(), "kept for the HTML leaderboard"
 
 
