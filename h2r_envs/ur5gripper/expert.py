@@ -110,18 +110,22 @@ class TabletopExpert(Expert):
                 Phase(over, OPEN, lambda e: e < 0.02)]
 
     # --- the loop -------------------------------------------------------------------------------------
+    def hand_action(self, grip) -> np.ndarray:
+        """The end-effector part of the action for a phase's ``grip`` (the Robotiq: one command)."""
+        return np.array([grip], np.float32)
+
     def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
         pos, cur = self.env.eef_pose()
         if self._count == 0:
             self._hold = pos  # where the site was when the phase began (grip / release hold there)
         phase = self._phases[min(self._i, len(self._phases) - 1)]
-        a, e, _ = pose_action(phase.target(), self._rot, phase.grip, pos, cur)
+        a, e, _ = pose_action(phase.target(), self._rot, 0.0, pos, cur)
         a[:3] *= phase.speed
         self._count += 1
         if self._i < len(self._phases) - 1 and (
                 (phase.done(e) and self._count >= phase.min_steps) or self._count >= phase.max_steps):
             self._i, self._count = self._i + 1, 0
-        return a
+        return np.concatenate([a[:6], self.hand_action(phase.grip)]).astype(np.float32)
 
 
 class PickCubeExpert(TabletopExpert):

@@ -13,7 +13,6 @@ follows the lid round its hinge until it is past upright.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 
@@ -76,19 +75,8 @@ class LeapExpert(TabletopExpert):
                                 lambda e: e < 0.02))
         return phases
 
-    def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
-        pos, cur = self.env.eef_pose()
-        if self._count == 0:
-            self._hold = pos
-        phase = self._phases[min(self._i, len(self._phases) - 1)]
-        target = phase.target()
-        a, e, _ = pose_action(target, self._rot, 0.0, pos, cur)
-        a[:3] *= phase.speed
-        self._count += 1
-        if self._i < len(self._phases) - 1 and (
-                (phase.done(e) and self._count >= phase.min_steps) or self._count >= phase.max_steps):
-            self._i, self._count = self._i + 1, 0
-        return np.concatenate([a[:6], joint_targets(phase.grip, self._lo, self._hi)]).astype(np.float32)
+    def hand_action(self, grip) -> np.ndarray:
+        return joint_targets(grip, self._lo, self._hi)  # a phase's grip is a hand posture
 
 
 class GraspChickenExpert(LeapExpert):
