@@ -115,12 +115,13 @@ def in_bowl(r: Readout, name: str) -> bool:
             and not r.grasped[name])
 
 
-def _picked_up(r: Readout, t: TabletopTask) -> bool:
+def picked_up(r: Readout, t: TabletopTask) -> bool:
+    """The target is held :data:`PICKED_UP` above where it started (the rubric's "pick up")."""
     return r.grasped[t.target] and r.lifted[t.target] > PICKED_UP
 
 
 def _pick_cube_subgoals(r: Readout, t: TabletopTask) -> dict[str, bool]:
-    return {"picked_up": _picked_up(r, t), "placed_in_bowl": in_bowl(r, t.target)}
+    return {"picked_up": picked_up(r, t), "placed_in_bowl": in_bowl(r, t.target)}
 
 
 def _stacked(r: Readout, t: TabletopTask) -> bool:
@@ -131,11 +132,11 @@ def _stacked(r: Readout, t: TabletopTask) -> bool:
 
 
 def _stack_subgoals(r: Readout, t: TabletopTask) -> dict[str, bool]:
-    return {"picked_up": _picked_up(r, t), "stacked": _stacked(r, t)}
+    return {"picked_up": picked_up(r, t), "stacked": _stacked(r, t)}
 
 
 def _close_box_subgoals(r: Readout, t: TabletopTask) -> dict[str, bool]:
-    return {"picked_up": _picked_up(r, t), "placed_in_bowl": in_bowl(r, t.target), "lid_closed": r.lid_angle < LID_SHUT}
+    return {"picked_up": picked_up(r, t), "placed_in_bowl": in_bowl(r, t.target), "lid_closed": r.lid_angle < LID_SHUT}
 
 
 def _declare(task: str, instruction: str, sim: TabletopTask, subgoals: tuple[str, ...]) -> TaskSpec:

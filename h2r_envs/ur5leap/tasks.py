@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 from h2r_envs.specs import TaskSpec, register_task
-from h2r_envs.ur5gripper.tasks import PICKED_UP, Cube, Readout, TabletopTask, in_bowl
+from h2r_envs.ur5gripper.tasks import Cube, Readout, TabletopTask, in_bowl, picked_up
 
 CAMERAS = ("front",)  # the real set-up's one third-person camera (the UR5e's wrist camera looks into the hand)
 ASSETS = (*(f"robosuite:models/assets/{p}" for p in ("arenas", "robots/ur5e", "bases", "textures")),
@@ -28,10 +28,6 @@ PRESET_OVERRIDES = {
 UPRIGHT = math.radians(15)
 #: The lid counts as open past this hinge angle (rad; upright is pi/2, its stop 1.8).
 LID_OPEN = 1.5
-
-
-def _picked_up(r: Readout, t: TabletopTask) -> bool:
-    return r.grasped[t.target] and r.lifted[t.target] > PICKED_UP
 
 
 def _upright(r: Readout, t: TabletopTask) -> bool:
@@ -63,14 +59,14 @@ def _declare(task: str, instruction: str, sim: TabletopTask, subgoals: tuple[str
 GRASP_CHICKEN = _declare("GraspChicken", "put the toy chicken into the bowl", TabletopTask(
     cubes=(Cube("chicken", 0.001, (0.96, 0.82, 0.18), (-0.12, 0.02, -0.22, -0.08), asset="ur5leap/chicken.xml"),),
     fixtures={"bowl": (-0.10, 0.02, 0.10, 0.20)}, target="chicken", yaw_range=math.pi / 6,
-    subgoals=lambda r, t: {"picked_up": _picked_up(r, t), "placed_in_bowl": in_bowl(r, t.target)},
+    subgoals=lambda r, t: {"picked_up": picked_up(r, t), "placed_in_bowl": in_bowl(r, t.target)},
     success=lambda r, t: in_bowl(r, t.target), hand_grasp=True),
     ("picked_up", "placed_in_bowl"), 250)
 STAND_CUP = _declare("StandCup", "stand the fallen cup upright", TabletopTask(
     cubes=(Cube("cup", 0.038, (0.2, 0.55, 0.85), (-0.10, 0.04, -0.12, 0.12), asset="ur5leap/cup.xml", lying=True,
                 rest_upright=0.046),),
     fixtures={}, target="cup", yaw_range=math.pi / 6,
-    subgoals=lambda r, t: {"picked_up": _picked_up(r, t), "upright": _upright(r, t)}, success=_upright,
+    subgoals=lambda r, t: {"picked_up": picked_up(r, t), "upright": _upright(r, t)}, success=_upright,
     hand_grasp=True),
     ("picked_up", "upright"), 250)
 OPEN_BOX = _declare("OpenBox", "open the box", TabletopTask(
