@@ -134,9 +134,6 @@ def scene_class():
                 return bool(self.check_contact(gripper, obj) and not self.check_contact(obj, self.table_geoms))
             return bool(self._check_grasp(gripper=gripper, object_geoms=obj))
 
-        def touching(self, name: str, other) -> bool:
-            return bool(self.check_contact(self.cubes[name], other))
-
         def reward(self, action=None):
             return 0.0
 
