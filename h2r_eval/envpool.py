@@ -20,6 +20,7 @@ steps the actor looks (lazy pixels); ``call_async`` reaches every sub-env, not a
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import traceback
 from collections.abc import Sequence
 from typing import Any
@@ -65,7 +66,10 @@ class LocalEnvs:
             env.close()
 
 
-def _worker(conn, env_id: str, kwargs: dict[str, Any], n: int) -> None:
+def _worker(conn, env_id: str, kwargs: dict[str, Any], n: int, render_threads: int) -> None:
+    # Mesa's software rasteriser (llvmpipe) starts one thread per core in every process that renders;
+    # the workers share the cores, so each gets its share (read when its first GL context is made)
+    os.environ.setdefault("LP_NUM_THREADS", str(render_threads))
     try:
         envs = LocalEnvs(env_id, kwargs, n)  # this worker's share, addressed by local slot
     except Exception as err:  # noqa: BLE001  (reported to the parent, which raises it)
@@ -108,11 +112,12 @@ class WorkerEnvs:
     def _start(self) -> None:
         ctx = mp.get_context("spawn")
         env_id, kwargs, n = self.env_id, self.kwargs, self.n
+        render_threads = max(1, len(os.sched_getaffinity(0)) // self.workers)
         self.conns, self.procs = [], []
         for w in range(self.workers):
             parent, child = ctx.Pipe()
             count = len(range(w, n, self.workers))
-            proc = ctx.Process(target=_worker, args=(child, env_id, kwargs, count), daemon=True)
+            proc = ctx.Process(target=_worker, args=(child, env_id, kwargs, count, render_threads), daemon=True)
             proc.start()
             child.close()
             self.conns.append(parent)

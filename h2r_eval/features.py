@@ -38,12 +38,16 @@ class FeatureCache:
 
     def episode_features(self, encoder: Encoder, episode: Episode, camera: str, image_size: int,
                          output: str = "pooled") -> np.ndarray:
-        """Features of every frame of one episode, float32 ``(T, D)`` (``(T, N, D)`` for tokens)."""
+        """Features of every frame of one episode, float32 ``(T, D)`` (``(T, N, D)`` for tokens).
+
+        A cached file is memory-mapped read-only: its pages are read when used, and a policy's training
+        set holds the only copy in memory.
+        """
         if not episode.sha256:
             raise ValueError("episode has no sha256; load it through a DemoSet")
         path = self.path(encoder, episode, camera, image_size, output)
         if path.exists():
-            return np.load(path, allow_pickle=False)
+            return np.load(path, mmap_mode="r", allow_pickle=False)
         feats = encode_frames(encoder, episode.pixels.get(camera), episode.state, output=output)
         self.frames_encoded += len(feats)
         atomic_save_npy(path, feats)

@@ -74,9 +74,13 @@ PRESETS: dict[str, Preset] = {
     # DP predicts the clean chunk at 10x lerobot's learning rate: within 20 CPU epochs epsilon
     # prediction at 1e-4 does not learn a closed-loop policy even from the privileged state (0/12 on
     # dense CloseBox, where BC reaches 10/12); see DPConfig.prediction.
+    # ACT at lerobot's sizes (40 M parameters) takes 1.2 s per batch-64 step on 2 cores; at width 256,
+    # feed-forward 1024 and 2 + 2 encoder layers (4.3 M) 0.19 s, at 10x lerobot's learning rate.
     "quick": Preset("quick", n_demos=15, image_size=112, encoder_input_size=112, n_eval_episodes=12,
                     max_episode_steps=None, train_seeds=(0,), n_envs=12,
-                    training={"dp": {"prediction": "sample", "lr": 1e-3}}),
+                    training={"dp": {"prediction": "sample", "lr": 1e-3},
+                              "act": {"dim_model": 256, "dim_feedforward": 1024, "n_encoder_layers": 2,
+                                      "n_vae_encoder_layers": 2, "lr": 1e-4}}),
     "smoke": Preset("smoke", n_demos=2, image_size=64, encoder_input_size=64, n_eval_episodes=2,
                     max_episode_steps=15, train_seeds=(0,), n_envs=2,
                     training={EVERY_POLICY: {"epochs": 1}, "bc": {"epochs": 2, "batch_size": 64}}),

@@ -27,6 +27,12 @@ class ACTConfig(ChunkedConfig):
     """Actions predicted per chunk."""
     dim_model: int = 512
     """Transformer width (lerobot's default 512)."""
+    dim_feedforward: int = 3200
+    """Width of each transformer layer's feed-forward block (lerobot's default 3200)."""
+    n_encoder_layers: int = 4
+    """Layers of the transformer encoder (lerobot's default 4)."""
+    n_vae_encoder_layers: int = 4
+    """Layers of the CVAE's encoder, used in training only (lerobot's default 4)."""
     temporal_ensemble: float | None = None
     """Temporal-ensembling coefficient (a new chunk every step, blended); ``None``: whole chunks."""
 
@@ -48,6 +54,10 @@ class ACTConfig(ChunkedConfig):
         super().validate()
         if self.temporal_ensemble is not None and self.temporal_ensemble < 0:
             raise ConfigError("temporal ensembling needs a coefficient >= 0 (ACT used 0.01)")
+        if min(self.chunk_size, self.dim_model, self.dim_feedforward, self.n_encoder_layers, self.n_vae_encoder_layers) < 1:
+            raise ConfigError("chunk_size, dim_model, dim_feedforward and the layer counts must be >= 1")
+        if self.dim_model % 8:
+            raise ConfigError(f"dim_model must be a multiple of ACT's 8 attention heads, got {self.dim_model}")
         return self
 
     def lerobot_classes(self):
@@ -59,7 +69,9 @@ class ACTConfig(ChunkedConfig):
     def lerobot_kwargs(self, encoder_dim: int) -> dict[str, Any]:
         ensemble = self.temporal_ensemble
         return dict(chunk_size=self.chunk_size, n_action_steps=1 if ensemble is not None else self.chunk_size,
-                    temporal_ensemble_coeff=ensemble, dim_model=self.dim_model)
+                    temporal_ensemble_coeff=ensemble, dim_model=self.dim_model,
+                    dim_feedforward=self.dim_feedforward, n_encoder_layers=self.n_encoder_layers,
+                    n_vae_encoder_layers=self.n_vae_encoder_layers)
 
     def install_encoder(self, policy, conf, encoder) -> None:
         policy.model.backbone = EncoderBackbone(encoder, "grid")

@@ -70,6 +70,25 @@ def test_policies_are_lerobots_and_train(kind):
     assert a.shape == (3, 2) and b.shape == (2, 2) and np.isfinite(b).all()
 
 
+def test_act_sizes_reach_lerobots_model(tmp_path):
+    """The CPU presets' smaller ACT is lerobot's ACT built at those sizes, and reloads at them."""
+    actor = train("act", _episodes(np.random.default_rng(1)), epochs=1, batch_size=16, chunk_size=4,
+                  dim_model=32, dim_feedforward=48, n_encoder_layers=1, n_vae_encoder_layers=3)
+    model = actor.policy.model
+    assert len(model.encoder.layers) == 1 and len(model.vae_encoder.layers) == 3
+    assert model.encoder.layers[0].linear1.out_features == 48 and model.encoder.layers[0].linear1.in_features == 32
+    reloaded = load_actor(actor.save(tmp_path / "small-act"))
+    assert len(reloaded.policy.model.vae_encoder.layers) == 3
+    # quick trains the small ACT; paper keeps lerobot's sizes
+    from lerobot.policies.act.configuration_act import ACTConfig as LerobotACT
+
+    quick = get_policy("act").make_config(*PRESETS["quick"].policy_layers("act"))
+    paper = get_policy("act").make_config(*PRESETS["paper"].policy_layers("act"))
+    assert (quick.dim_model, quick.dim_feedforward, quick.n_encoder_layers, quick.n_vae_encoder_layers) == (256, 1024, 2, 2)
+    assert (paper.dim_model, paper.dim_feedforward, paper.n_encoder_layers, paper.n_vae_encoder_layers) == (
+        LerobotACT.dim_model, LerobotACT.dim_feedforward, LerobotACT.n_encoder_layers, LerobotACT.n_vae_encoder_layers)
+
+
 def test_action_scaling_is_lerobots_per_policy():
     """DP scales actions min-max, ACT mean / std: the modes of lerobot's own configs."""
     from lerobot.policies.act.configuration_act import ACTConfig as LerobotACT
@@ -195,6 +214,10 @@ def test_bad_settings_are_one_line_errors():
         get_policy("dp").make_config(({"temporal_ensemble": 0.01}, True))
     with pytest.raises(ConfigError, match="temporal ensembling"):
         ACTConfig(temporal_ensemble=-1.0).validate()
+    with pytest.raises(ConfigError, match="multiple of ACT's 8 attention heads"):
+        ACTConfig(dim_model=100).validate()
+    with pytest.raises(ConfigError, match="layer counts must be >= 1"):
+        ACTConfig(n_encoder_layers=0).validate()
     with pytest.raises(ConfigError, match="device must be"):
         DPConfig(device="tpu").validate()
     with pytest.raises(ConfigError, match="mode must be one of"):

@@ -32,6 +32,10 @@ def test_second_run_encodes_nothing(demo_set, tmp_path):
     # the cached features are the encoder's output on the stored frames
     direct = enc.encode(demo_set.episode(0).pixels["corner2"][:5]).numpy()
     np.testing.assert_allclose(first[0]["features"][:5], direct, rtol=1e-5, atol=1e-5)
+    # a cached episode is read memory-mapped, read-only
+    cached = second_cache.episode_features(enc, demo_set.episode(0), "corner2", 32)
+    assert isinstance(cached, np.memmap) and not cached.flags.writeable
+    np.testing.assert_array_equal(cached, first[0]["features"])
 
 
 def test_keys_separate_encoders_and_outputs(demo_set, tmp_path):
