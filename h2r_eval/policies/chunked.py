@@ -55,7 +55,7 @@ class ChunkedConfig(PolicyConfig):
     device: str = "auto"
     """Where the policy trains and runs: ``cpu``, ``cuda`` or ``auto`` (CUDA when available)."""
     lr: float | None = None
-    """AdamW learning rate; ``None``: lerobot's default for the policy (DP and ACT: 1e-4)."""
+    """AdamW learning rate; ``None``: lerobot's default for the policy (DP 1e-4, ACT 1e-5)."""
     normalize_actions: bool = True
     """Train on demo actions scaled as lerobot's processor scales them (DP: each dimension's range onto
     ``[-1, 1]``; ACT: mean / std) and scale the policy's outputs back. lerobot's policies do not scale
@@ -282,7 +282,9 @@ class ChunkedActor(Actor):
             self._last[key][slots] = value
         batch = {}
         for key, value in self._last.items():
-            t = torch.from_numpy(value)
+            # a copy: lerobot's observation queues keep this step's tensors, and ``_last`` is
+            # overwritten next step (sharing its memory made DP's two observations both the latest)
+            t = torch.from_numpy(value.copy())
             if self.reads == "tokens" and key.startswith("observation.images."):
                 t = tokens_to_grid(t)
             elif self.reads == "pixels" and key.startswith("observation.images."):

@@ -70,6 +70,21 @@ def test_policies_are_lerobots_and_train(kind):
     assert a.shape == (3, 2) and b.shape == (2, 2) and np.isfinite(b).all()
 
 
+def test_dp_sees_the_last_two_observations_not_the_latest_twice():
+    """lerobot's queues keep each step's input tensors: they must not share the actor's reused buffer."""
+    actor = train("dp", _episodes(np.random.default_rng(0)), epochs=1, batch_size=16)
+    actor.reset(2)
+    feats = [np.full((2, 6), float(t), np.float32) for t in range(3)]
+    for t in range(3):
+        actor.act([0, 1], feats[t], np.full((2, 2), float(t), np.float32))
+    for key, raw in (("observation.environment_state", feats), ("observation.state", [f[:, :2] for f in feats])):
+        queue = list(actor.policy._queues[key])
+        norm = actor.norms["features" if key.endswith("environment_state") else "state"]
+        assert len(queue) == 2
+        np.testing.assert_allclose(queue[0].numpy(), norm(raw[1]), rtol=1e-6)
+        np.testing.assert_allclose(queue[1].numpy(), norm(raw[2]), rtol=1e-6)
+
+
 def test_act_sizes_reach_lerobots_model(tmp_path):
     """The CPU presets' smaller ACT is lerobot's ACT built at those sizes, and reloads at them."""
     actor = train("act", _episodes(np.random.default_rng(1)), epochs=1, batch_size=16, chunk_size=4,
