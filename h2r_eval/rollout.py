@@ -3,10 +3,15 @@
 Evaluation seeds are ``100000 + i`` (``EVAL_SEED_BASE``), the same for every encoder, so two encoders
 are compared episode by episode. Success is ``info["is_success"]`` true at any step; an episode ends
 on success unless ``end_on_success=False``. An episode with a simulator warning is marked
-``physics_error`` and counted as a failure. When an env worker dies or hangs (``--workers``), the
-workers are restarted and the wave is run once more from its resets; its episodes that had not
-finished carry ``retried`` (the reason), a second failure is an error. Each task's declared metrics
-(PushT's ``max_coverage``) are kept per episode.
+``physics_error`` and counted as a failure. Each task's declared metrics (PushT's ``max_coverage``)
+are kept per episode.
+
+``n_envs`` envs run in lockstep; when an episode ends its env is reset with the next evaluation seed
+as soon as the actor can start an episode in one slot (BC: at once; DP / ACT: at their next chunk),
+instead of waiting for the slowest episode. Which seed meets which slot depends on the episodes
+alone, so outcomes do not depend on where the envs run (``--workers``). When an env worker dies or
+hangs, the workers are restarted and the evaluation is run once more from its first resets; its
+episodes that had not finished carry ``retried`` (the reason), a second failure is an error.
 
 The envs run with ``lazy_pixels``: frames are rendered only when the actor reads them
 (``actor.needs_observation()``; always for BC, at chunk boundaries for DP / ACT) and encoded for all
@@ -165,16 +170,43 @@ def eval_env_kwargs(encoder: Encoder, settings: EvalSettings) -> dict[str, Any]:
     return kwargs
 
 
-def _run_wave(envs, wave: list[int], actor: Actor, observer: Observer, settings: EvalSettings,
-              metrics: tuple[EpisodeMetric, ...], timings: RolloutTimings, on_done) -> None:
-    """Run the episodes of ``wave`` (one seed per slot of the group ``envs``) to their ends."""
-    actor.reset(len(wave))
-    t0 = time.perf_counter()
-    envs.call("reset", list(range(len(wave))), [(s,) for s in wave])
-    timings.sim += time.perf_counter() - t0
-    records = [EpisodeRecord(s, metrics) for s in wave]
-    active = list(range(len(wave)))
-    while active:
+def _run_wave(envs, wave: list[int], n_envs: int, actor: Actor, observer: Observer, settings: EvalSettings,
+              metrics: tuple[EpisodeMetric, ...], timings: RolloutTimings, on_done, started: list[int]) -> None:
+    """Run the episodes of ``wave`` (evaluation seeds, in order) to their ends on ``n_envs`` slots of
+    the group ``envs``.
+
+    The first ``n_envs`` seeds start together; when an episode ends, its slot takes the next seed as
+    soon as the actor can start one episode while the others go on (:meth:`Actor.can_restart`: BC at
+    once, DP / ACT at their next chunk), otherwise once every slot has finished. The order in which
+    seeds meet slots depends on the episodes alone, not on where the envs run. Seeds are appended to
+    ``started`` as their episodes start.
+    """
+    pending = list(reversed(wave))
+    records: dict[int, EpisodeRecord] = {}
+    active: list[int] = []
+    idle: list[int] = []
+
+    def start(slots: list[int]) -> None:
+        seeds = [pending.pop() for _ in slots]
+        t0 = time.perf_counter()
+        envs.call("reset", slots, [(s,) for s in seeds])
+        timings.sim += time.perf_counter() - t0
+        for slot, seed in zip(slots, seeds):
+            records[slot] = EpisodeRecord(seed, metrics)
+        started.extend(seeds)
+
+    while pending or active:
+        if not active:  # a new batch: every slot starts an episode
+            slots = list(range(min(n_envs, len(pending))))
+            actor.reset(len(slots))
+            start(slots)
+            active, idle = slots, []
+        elif idle and pending and actor.can_restart():
+            slots = idle[: len(pending)]
+            idle = idle[len(slots):]
+            start(slots)
+            actor.restart(slots)
+            active = sorted(active + slots)
         proprio = np.stack(envs.call("agent_pos", active))
         x = observer.observe(envs, active) if not settings.lazy or actor.needs_observation() else None
         t1 = time.perf_counter()
@@ -186,12 +218,13 @@ def _run_wave(envs, wave: list[int], actor: Actor, observer: Observer, settings:
                 name = getattr(actor, "name", type(actor).__name__)
                 raise NonFiniteActionError(
                     f"policy '{name}' gave a non-finite action {np.asarray(a).tolist()} at step {records[i].data['length']} "
-                    f"of the episode with seed {wave[i]}")
+                    f"of the episode with seed {records[i].seed}")
         steps = envs.call("step", active, [(np.clip(a, -1.0, 1.0),) for a in actions])
         still = []
         for i, (reward, terminated, truncated, info) in zip(active, steps):
             if records[i].update(reward, terminated, truncated, info, settings.end_on_success):
                 on_done(records[i].data)
+                idle.append(i)
             else:
                 still.append(i)
         timings.sim += time.perf_counter() - t2  # env steps (frames are rendered in observe)
@@ -201,7 +234,8 @@ def _run_wave(envs, wave: list[int], actor: Actor, observer: Observer, settings:
 def evaluate(env_id: str, encoder: Encoder, actor: Actor, seeds: list[int], settings: EvalSettings, *,
              finished: dict[int, dict[str, Any]] | None = None, on_episode: Callable[[dict], None] | None = None,
              progress: bool = True, desc: str = "eval") -> Evaluation:
-    """Evaluate ``actor`` on ``seeds``: waves of ``settings.n_envs`` lockstep envs.
+    """Evaluate ``actor`` on ``seeds`` with ``settings.n_envs`` lockstep envs, each refilled with the
+    next seed when its episode ends (see :func:`_run_wave`).
 
     ``actor.reads`` says what it gets each step (see :data:`h2r_eval.policies.base.INPUT_KINDS`).
 
@@ -225,33 +259,36 @@ def evaluate(env_id: str, encoder: Encoder, actor: Actor, seeds: list[int], sett
             on_episode(record)
 
     try:
-        for start in range(0, len(todo), n_envs):
-            wave = todo[start : start + n_envs]
-            # Sampling policies (Diffusion Policy's noise) draw from torch's global generator, which
-            # torch seeds at random in every process: seed it from the wave's first evaluation seed
-            # (and restore it afterwards), so a cell's episodes are the same in every run.
-            retried: list[str] = []
+        wave = todo
+        # Sampling policies (Diffusion Policy's noise) draw from torch's global generator, which torch
+        # seeds at random in every process: seed it from the first evaluation seed to run (and restore
+        # it afterwards), so a cell's episodes are the same in every run.
+        started: list[int] = []
+        retried: dict[int, str] = {}  # seeds running when a worker failed -> why
 
-            def on_wave_done(record: dict[str, Any]) -> None:
-                if record["seed"] in done:  # finished before its worker failed: the rerun is the same
-                    return
-                if retried:
-                    record["retried"] = retried[0]
-                on_done(record)
+        def on_wave_done(record: dict[str, Any]) -> None:
+            if record["seed"] in done:  # finished before its worker failed: the rerun is the same
+                return
+            if record["seed"] in retried:
+                record["retried"] = retried[record["seed"]]
+            on_done(record)
 
-            for attempt in (0, 1):
-                try:
+        for attempt in (0, 1):
+            try:
+                if wave:
                     with torch.random.fork_rng(devices=[]):
                         torch.manual_seed(wave[0])
-                        _run_wave(envs, wave, actor, observer, settings, metrics, timings, on_wave_done)
-                    break
-                except EnvWorkerError as err:
-                    # A dead or hung env worker: new workers, and the wave once more from its resets
-                    # (the same episodes: resets, actor and sampling are seeded per wave).
-                    if attempt == 1:
-                        raise
-                    retried.append(str(err))
-                    envs.restart()
+                        _run_wave(envs, wave, n_envs, actor, observer, settings, metrics, timings, on_wave_done,
+                                  started)
+                break
+            except EnvWorkerError as err:
+                # A dead or hung env worker: new workers, and the evaluation once more from its first
+                # resets (the same episodes: resets, actor and sampling are seeded from them).
+                if attempt == 1:
+                    raise
+                retried = {s: str(err) for s in started if s not in done}
+                started.clear()
+                envs.restart()
     finally:
         bar.close()
         if envs is not None:

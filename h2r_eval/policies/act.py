@@ -87,6 +87,9 @@ class ACTConfig(ChunkedConfig):
             return True  # a new chunk every step
         return len(policy._action_queue) == 0
 
+    def restartable(self, policy) -> bool:
+        return self.temporal_ensemble is None and len(policy._action_queue) == 0
+
 
 SPEC = register_policy(chunked_policy(
     "act", ACTConfig, "lerobot's ACTPolicy (chunks of 20; pooled features or spatial tokens) on encoder outputs"))

@@ -106,6 +106,20 @@ class Actor(ABC):
         """Whether the coming step's observation is read (the runner renders and encodes only then)."""
         return True
 
+    def can_restart(self) -> bool:
+        """Whether :meth:`restart` may be called before the coming step (default: never).
+
+        An actor that can start a new episode in one slot while the others go on lets the runner
+        refill a finished env with the next evaluation seed at once instead of waiting for the
+        slowest episode of the batch.
+        """
+        return False
+
+    def restart(self, slots: Sequence[int]) -> None:
+        """Start new episodes in ``slots`` (finished ones) while the other slots go on; the coming
+        :meth:`act` gets their first observations. Only called when :meth:`can_restart` is true."""
+        raise NotImplementedError(f"{type(self).__name__} cannot restart single slots")
+
     @abstractmethod
     def save(self, path: str | Path) -> Path:
         """Write the actor to the folder ``path`` (its weights and a :data:`CARD_FILE`)."""

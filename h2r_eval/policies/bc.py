@@ -158,6 +158,13 @@ class BCActor(Actor):
     def reset(self, n: int) -> None:
         self._hist = [[] for _ in range(n)]
 
+    def can_restart(self) -> bool:
+        return True  # each slot's only state is its own history
+
+    def restart(self, slots: Sequence[int]) -> None:
+        for slot in slots:
+            self._hist[slot] = []
+
     def act(self, slots: Sequence[int], embeddings: np.ndarray, agent_pos: np.ndarray) -> np.ndarray:
         """Actions ``(len(slots), A)`` for the envs in ``slots`` given this step's embeddings ``(B, D)``."""
         rows = []

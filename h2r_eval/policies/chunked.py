@@ -26,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 import torch
@@ -133,6 +134,11 @@ class ChunkedConfig(PolicyConfig):
 
     def needs_observation(self, policy) -> bool:
         """Whether lerobot's ``policy`` reads the coming step's observation (from its queues)."""
+        raise NotImplementedError
+
+    def restartable(self, policy) -> bool:
+        """Whether lerobot's ``policy`` plans a new chunk for the whole batch at the coming step, so a
+        slot can start a new episode there."""
         raise NotImplementedError
 
 
@@ -256,7 +262,15 @@ class ChunkedActor(Actor):
 
     def reset(self, n: int) -> None:
         self.policy.reset()
-        self._n, self._last = n, {}
+        self._n, self._last, self._fresh = n, {}, []
+
+    def can_restart(self) -> bool:
+        # at a chunk boundary (the next call plans a chunk for the whole batch); temporal ensembling
+        # blends every slot's chunks in one running state, so it runs whole waves
+        return self.cfg.restartable(self.policy)
+
+    def restart(self, slots: Sequence[int]) -> None:
+        self._fresh = sorted(set(self._fresh) | set(slots))
 
     def needs_observation(self) -> bool:
         return self.cfg.needs_observation(self.policy)
@@ -290,9 +304,29 @@ class ChunkedActor(Actor):
             elif self.reads == "pixels" and key.startswith("observation.images."):
                 t = frames_to_float(t)
             batch[key] = t.to(self._device)
+        if self._fresh:
+            self._start_history(batch)
         with torch.inference_mode():
             actions = self.policy.select_action(batch).cpu().numpy()[slots]
         return self.norms["action"].inverse(actions) if "action" in self.norms else actions
+
+    def _start_history(self, batch: dict[str, torch.Tensor]) -> None:
+        """Restarted slots: their earlier steps in lerobot's observation queues become this first
+        observation, as lerobot fills a new episode's queue (``populate_queues``)."""
+        fresh, self._fresh = self._fresh, []
+        queues = getattr(self.policy, "_queues", None) or {}
+        image_keys = list(getattr(self.policy.config, "image_features", None) or ())
+        for key, queue in queues.items():
+            if key == "action" or not queue:
+                continue
+            if key in batch:
+                value = batch[key]
+            elif key == "observation.images" and image_keys:  # DP stacks its cameras into one key
+                value = torch.stack([batch[k] for k in image_keys], dim=-4)
+            else:
+                continue
+            for entry in queue:
+                entry[fresh] = value[fresh].to(entry.device)
 
     def save(self, path: str | Path) -> Path:
         """lerobot's ``save_pretrained`` plus the card (encoder, statistics, settings)."""

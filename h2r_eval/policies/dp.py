@@ -80,6 +80,9 @@ class DPConfig(ChunkedConfig):
         # the observations of the obs_steps steps that end with a new chunk
         return len(policy._queues["action"]) < self.obs_steps
 
+    def restartable(self, policy) -> bool:
+        return len(policy._queues["action"]) == 0
+
 
 SPEC = register_policy(chunked_policy(
     "dp", DPConfig, "lerobot's DiffusionPolicy (2 observations, horizon 16, 8 executed, DDIM 10) on encoder outputs"))
