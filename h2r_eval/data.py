@@ -152,8 +152,11 @@ class DemoSet:
         """Store ``episode`` as seed ``seed`` (file, then index entry with ``details``), atomically."""
         path = self.episode_path(seed)
         atomic_save_npz(path, episode.arrays())
-        self.index[str(seed)] = {"sha256": file_sha256(path), "length": len(episode), "success": episode.succeeded,
-                                 **details}
+        self.add_to_index(seed, file_sha256(path), len(episode), episode.succeeded, **details)
+
+    def add_to_index(self, seed: int, sha256: str, length: int, success: bool, **details: Any) -> None:
+        """Index the episode file of ``seed`` (already written) and save the index atomically."""
+        self.index[str(seed)] = {"sha256": sha256, "length": int(length), "success": bool(success), **details}
         atomic_write_json(self.directory / "index.json", self.index)
 
     def adopt_unindexed(self, seed: int) -> bool:
@@ -204,11 +207,13 @@ class DemoStore:
         env_options: dict[str, Any] | None = None,
         max_episode_steps: int | None = None,
         progress: bool = True,
+        workers: int = 1,
     ) -> tuple[DemoSet, int]:
         """Record (or reuse) expert demos for ``seeds``.
 
         ``env_options`` (env constructor options beyond cameras, size and lighting, such as an action
-        mode) are part of the entry's key.
+        mode) are part of the entry's key. ``workers > 1`` records the missing episodes in that many
+        spawned processes (each with its own env and GL context); the files are the same.
 
         Returns:
             The demo set and the number of expert steps actually simulated (0 when all were cached).
@@ -227,16 +232,62 @@ class DemoStore:
             kwargs = {**(env_options or {}), "cameras": tuple(cameras), "image_size": image_size, "lighting": lighting}
             if max_episode_steps is not None:
                 kwargs["max_episode_steps"] = max_episode_steps
-            env = gym.make(env_id, **kwargs)
+            bar = progress_bar(total=len(missing), desc=f"demos {env_id}", unit="ep", enabled=progress)
             try:
-                for seed in progress_bar(missing, desc=f"demos {env_id}", unit="ep", enabled=progress):
-                    episode = record_episode(env, expert, seed)
-                    expert_steps += len(episode)
-                    demo_set.write(seed, episode)
+                if workers > 1 and len(missing) > 1:
+                    expert_steps = _record_in_workers(demo_set, env_id, kwargs, missing, min(workers, len(missing)), bar)
+                else:
+                    env = gym.make(env_id, **kwargs)
+                    try:
+                        for seed in missing:
+                            episode = record_episode(env, expert, seed)
+                            expert_steps += len(episode)
+                            demo_set.write(seed, episode)
+                            bar.update(1)
+                    finally:
+                        env.close()
             finally:
-                env.close()
+                bar.close()
         atomic_write_json(demo_set.directory / "index.json", demo_set.index)
         return demo_set, expert_steps
+
+
+_RECORDER: dict[str, Any] = {}
+"""A recording worker's env and expert (made once per process by :func:`_start_recorder`)."""
+
+
+def _start_recorder(env_id: str, kwargs: dict[str, Any]) -> None:
+    import gymnasium as gym
+
+    import h2r_envs  # noqa: F401  (registers the ids in a fresh interpreter)
+    from h2r_envs import experts
+
+    _RECORDER.update(env=gym.make(env_id, **kwargs), expert=experts.make(env_id))
+
+
+def _record_to(seed: int, path: str) -> tuple[int, str, int, bool]:
+    """In a worker: record seed ``seed`` into the file ``path``; returns what the index keeps."""
+    episode = record_episode(_RECORDER["env"], _RECORDER["expert"], seed)
+    atomic_save_npz(Path(path), episode.arrays())
+    return seed, file_sha256(Path(path)), len(episode), episode.succeeded
+
+
+def _record_in_workers(demo_set: DemoSet, env_id: str, kwargs: dict[str, Any], seeds: list[int], workers: int,
+                       bar) -> int:
+    """Record ``seeds`` in ``workers`` spawned processes; this process indexes each file as it lands."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    steps = 0
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_start_recorder,
+                             initargs=(env_id, kwargs)) as pool:
+        jobs = [pool.submit(_record_to, seed, str(demo_set.episode_path(seed))) for seed in seeds]
+        for job in as_completed(jobs):
+            seed, sha, length, success = job.result()
+            demo_set.add_to_index(seed, sha, length, success)
+            steps += length
+            bar.update(1)
+    return steps
 
 
 def record_episode(env, expert, seed: int) -> Episode:

@@ -9,12 +9,15 @@ slot: reset some slots with seeds, read their proprioception, privileged state o
   renders its own frames. Every call goes to all workers holding the slots first and is collected
   after, so the workers simulate and render side by side while this process encodes and acts.
 
-Each env computes the same thing wherever it lives, and the slots of a wave are the same, so
-per-episode outcomes do not depend on the number of workers (``tests/eval/test_envpool.py``).
+Each env computes the same thing wherever it lives, and which seed meets which slot depends on the
+episodes alone, so per-episode outcomes do not depend on the number of workers
+(``tests/eval/test_envpool.py``).
 
-Why not Gymnasium's ``AsyncVectorEnv``: it steps and resets every sub-env together, while a wave
-steps only its unfinished envs, resets single slots with given seeds and reads frames only on the
-steps the actor looks (lazy pixels); ``call_async`` reaches every sub-env, not a subset.
+Why not Gymnasium's ``AsyncVectorEnv``: it steps and resets every sub-env together, while the
+evaluation steps only its unfinished envs, resets single slots with given seeds (a finished env
+takes the next seed while the others go on) and reads frames only on the steps the actor looks (lazy
+pixels); ``call_async`` reaches every sub-env, not a subset. ``bench/scaling.py --peer async``
+measures the difference against a plain ``AsyncVectorEnv`` loop.
 """
 
 from __future__ import annotations

@@ -63,7 +63,7 @@ class RunRequest:
     feature_cache: FeatureCache = field(default_factory=FeatureCache)
     progress: bool = True
     workers: int = 1
-    """Processes the evaluation envs are spread over (per-episode outcomes do not depend on it)."""
+    """Processes the demos are recorded and the evaluation envs run in (outcomes do not depend on it)."""
     demos: str = EXPERT
     """Where the training demos come from: ``expert`` (recorded by the task's expert) or
     ``FORMAT:PATH``, a file imported into the demo store (``robomimic:low_dim.hdf5``; one task)."""
@@ -233,7 +233,7 @@ class Run:
         if source is None:
             demos, expert_steps = r.demo_store.record(
                 plan.spec.env_id, plan.demo_seeds, cameras=plan.cameras, image_size=plan.preset.image_size,
-                lighting=r.demo_lighting, env_options=r.env_options, progress=r.progress)
+                lighting=r.demo_lighting, env_options=r.env_options, progress=r.progress, workers=r.workers)
         else:
             from h2r_eval.importers import importer
 

@@ -116,8 +116,8 @@ def _add_run(sub) -> None:
     run.add_argument("--save-policies", type=Path, metavar="DIR",
                      help="save each trained policy under DIR/<run id>/<task>-seed<k> (weights + h2r_policy.json)")
     run.add_argument("--workers", type=_positive, default=1, metavar="N",
-                     help="processes the evaluation envs are spread over (default 1: this process); the "
-                          "episodes do not depend on it")
+                     help="processes the expert demos are recorded and the evaluation envs run in (default 1: "
+                          "this process); the demos and episodes do not depend on it")
     _add_executor(run)
     _add_common(run, suite_required=True)
 
@@ -138,6 +138,8 @@ def _add_demos(sub) -> None:
     dsub = demos.add_subparsers(dest="demos_command", required=True, parser_class=_Parser)
     rec = dsub.add_parser("record", help="record expert demos into the demo store")
     rec.add_argument("--n", type=_positive, help="demos per task (default: the preset's)")
+    rec.add_argument("--workers", type=_positive, default=1, metavar="N",
+                     help="processes recording at once (default 1: this process); the demos do not depend on it")
     _add_common(rec, suite_required=True)
     exp = dsub.add_parser("export", help="export recorded demos to a LeRobotDataset")
     exp.add_argument("--n", type=_positive, help="demos per task (default: the preset's)")

@@ -147,7 +147,8 @@ def cmd_demos(args) -> int:
         task_preset = preset.for_task(spec)
         cams = tuple(args.cameras) if args.cameras else spec.default_cameras
         demo_set, steps = store.record(spec.env_id, list(range(args.n or task_preset.n_demos)), cameras=cams,
-                                       image_size=task_preset.image_size, progress=not args.no_progress)
+                                       image_size=task_preset.image_size, progress=not args.no_progress,
+                                       workers=getattr(args, "workers", 1))
         ok = len(demo_set.successful_seeds())
         print(f"{spec.env_id}: {len(demo_set.seeds)} demos ({ok} successful), {steps} new expert steps, {demo_set.directory}")
         if args.demos_command == "export":

@@ -32,6 +32,17 @@ def test_round_trip_is_exact(store):
     assert np.array_equal(stored.agent_pos, stored.state[:, :4])
 
 
+def test_recording_in_two_workers_writes_the_same_files(store, tmp_path):
+    """``workers=2``: the episodes are recorded in spawned processes, byte for byte the one-process files."""
+    one, _ = store.record(ENV, [0, 1], cameras=("corner2",), image_size=48, progress=False)
+    two, steps = DemoStore(tmp_path).record(ENV, [0, 1, 2], cameras=("corner2",), image_size=48, progress=False,
+                                            workers=2)
+    assert steps == sum(two.index[str(s)]["length"] for s in (0, 1, 2))
+    for seed in (0, 1):
+        assert two.index[str(seed)] == one.index[str(seed)]
+    assert two.episode(2).succeeded and DemoStore(tmp_path).open(two.meta, [0, 1, 2]).seeds == [0, 1, 2]
+
+
 def test_more_seeds_reuse_the_recorded_ones(store):
     first, _ = store.record(ENV, [0, 1], cameras=("corner2",), image_size=48, progress=False)
     again, steps = store.record(ENV, [0, 1], cameras=("corner2",), image_size=48, progress=False)
