@@ -23,7 +23,11 @@ UR5e replicas (per env step at 128x128: front + wrist with the Robotiq, front wi
 our env against the same robosuite scene with robosuite's camera observations on, started from our
 env's state, same actions, interleaved. Target: ours >= 2.5x faster.
 
-    python bench/render.py [--suite cortexbench|robomimic|rlbench|ur5gripper|ur5leap] [--size 224] [--frames 200]
+Dual-arm replicas (per env step with 3 cameras, front + both wrists at 128x128): the same, on the
+two-arm scene. Target: ours >= 2.5x faster.
+
+    python bench/render.py [--suite cortexbench|robomimic|rlbench|ur5gripper|ur5leap|dualfranka|dualur5e]
+                           [--size 224] [--frames 200]
 """
 
 from __future__ import annotations
@@ -203,6 +207,35 @@ def measure_ur5(env_id: str, frames: int, repeats: int) -> dict:
     return _steps_side_by_side(ours, peer, frames, repeats)
 
 
+def measure_bimanual(env_id: str, frames: int, repeats: int) -> dict:
+    import gymnasium as gym
+
+    import h2r_envs
+    from h2r_envs.bimanual.layout import MUJOCO_CAMERA
+    from h2r_envs.bimanual.scene import scene_class
+    from h2r_envs.robomimic.robosuite_setup import controller_config, seeded_global_numpy
+
+    spec = h2r_envs.get_spec(env_id)
+    cams = spec.cameras  # front + both wrists
+    ours = gym.make(env_id, cameras=cams, image_size=128)
+    ours.reset(seed=0)
+    robot = ours.unwrapped.robot
+    with seeded_global_numpy(0):
+        peer = scene_class()(spec.params, robots=[robot, robot], controller_configs=controller_config(), control_freq=20,
+                             ignore_done=True, horizon=10**6, has_renderer=False, has_offscreen_renderer=True,
+                             use_camera_obs=True, hard_reset=True, camera_names=[MUJOCO_CAMERA[c] for c in cams],
+                             camera_heights=128, camera_widths=128)
+        peer.reset()
+    mine = ours.unwrapped.robosuite_env
+    for p in spec.params.parts:  # fixtures are posed in the model, the rest in the state
+        if p.fixed:
+            peer.sim.model.body_pos[peer.part_body[p.name]] = mine.sim.model.body_pos[mine.part_body[p.name]]
+            peer.sim.model.body_quat[peer.part_body[p.name]] = mine.sim.model.body_quat[mine.part_body[p.name]]
+    peer.sim.set_state_from_flattened(mine.sim.get_state().flatten())
+    peer.sim.forward()
+    return _steps_side_by_side(ours, peer, frames, repeats)
+
+
 def _run_suite(suite: str, args) -> list[float]:
     import h2r_envs
 
@@ -224,7 +257,8 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=224)
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--suite", choices=("cortexbench", "robomimic", "rlbench", "ur5gripper", "ur5leap"),
+    ap.add_argument("--suite", choices=("cortexbench", "robomimic", "rlbench", "ur5gripper", "ur5leap", "dualfranka",
+                                        "dualur5e"),
                     help="one suite only (default: all)")
     ap.add_argument("--task", help=argparse.SUPPRESS)  # one task in this process (used by the driver)
     args = ap.parse_args()
@@ -233,6 +267,8 @@ def main() -> None:
             print(json.dumps(measure_robomimic(args.task, min(args.frames, 100), args.repeats)))
         elif args.task.startswith("h2r/RLBench"):
             print(json.dumps(measure_rlbench(args.task, min(args.frames, 100), args.repeats)))
+        elif args.task.startswith("h2r/Dual"):
+            print(json.dumps(measure_bimanual(args.task, min(args.frames, 100), args.repeats)))
         elif args.task.startswith("h2r/UR5"):
             print(json.dumps(measure_ur5(args.task, min(args.frames, 100), args.repeats)))
         else:
@@ -245,6 +281,8 @@ def main() -> None:
                     min(args.frames, 100), 2.5),
         "ur5gripper": ("ms per env step with 2 cameras at 128x128", "robosuite cameras", min(args.frames, 100), 2.5),
         "ur5leap": ("ms per env step with 1 camera at 128x128", "robosuite cameras", min(args.frames, 100), 2.5),
+        "dualfranka": ("ms per env step with 3 cameras at 128x128", "robosuite cameras", min(args.frames, 100), 2.5),
+        "dualur5e": ("ms per env step with 3 cameras at 128x128", "robosuite cameras", min(args.frames, 100), 2.5),
     }
     for suite in [args.suite] if args.suite else list(tables):
         title, peer, frames, target = tables[suite]

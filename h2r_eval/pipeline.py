@@ -193,7 +193,7 @@ class Run:
         preset = self.request.preset.for_task(spec)
         source = self.request.source
         n_demos = preset.n_demos if source is None else min(preset.n_demos, source["demos"])
-        return TaskPlan(spec, preset, self.request.policy_config(spec), tuple(self.request.cameras or spec.default_cameras),
+        return TaskPlan(spec, preset, self.request.policy_config(spec), tuple(self.request.cameras or preset.cameras or spec.default_cameras),
                         eval_seeds(preset.n_eval_episodes), list(range(n_demos)))
 
     def _config(self) -> dict[str, Any]:

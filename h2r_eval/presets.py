@@ -40,9 +40,14 @@ class Preset:
     """Evaluation envs run in lockstep."""
     training: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     """Policy settings by policy name, or ``*`` for every policy with that field (``{"dp": {"epochs": 200}}``)."""
+    cameras: tuple[str, ...] | None = None
+    """Cameras the policy sees when ``--cameras`` is not given (``None``: the task's default cameras)."""
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        out = asdict(self)
+        if out["cameras"] is None:  # left out, so that run ids of presets without it stay what they were
+            del out["cameras"]
+        return out
 
     def for_task(self, spec) -> Preset:
         """This preset with the task's overrides for it applied (``training`` entries merged per policy).

@@ -1,0 +1,1 @@
+"""Shared pieces of the dual-arm replicas (robosuite two-arm scene, env, expert); the suites are ``dualfranka`` and ``dualur5e``."""

@@ -1,0 +1,186 @@
+"""Simulated replicas of the paper's dual-arm tasks on robosuite 1.5.1 (dual Franka, dual UR5e).
+
+Replicas, not the real set-ups (see :mod:`h2r_envs.dualfranka.tasks`, :mod:`h2r_envs.dualur5e.tasks`).
+
+* Actions: 14-D ``[-1, 1]`` at 20 Hz, the two arms concatenated, ``right`` (robosuite's ``robot0``,
+  at -y) first: per arm robosuite's OSC pose delta (end-effector position and axis-angle, up to 5 cm
+  and 0.5 rad per step), then its gripper (``-1`` open, ``+1`` closed).
+* Observation: ``pixels[<camera>]`` for ``front`` (a third-person view across the table, the
+  default), ``left_wrist`` and ``right_wrist`` (robosuite's eye-in-hand cameras), 128x128 by default;
+  ``agent_pos``: per arm (right, then left) end-effector position (3), quaternion (4, xyzw) and the
+  gripper's joint positions. ``obs_mode="state"``: every movable part's position and quaternion, every
+  fixture's position and yaw (sin, cos), then both arms' robosuite proprio-state.
+* Frames come from our :class:`~h2r_envs.rendering.MujocoCameras` (fast settings, collision geoms
+  hidden), not robosuite's camera observations.
+* ``reset(seed=s)`` fixes the episode: every part's position (uniform in its task region) and yaw
+  come from ``self.np_random``; robosuite's initial-joint noise from NumPy's global generator seeded
+  from it and restored afterwards.
+* ``info``: ``is_success`` and ``subgoals`` as the task declares them, computed from the simulator,
+  never from pixels.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from h2r_envs.bimanual.layout import ARMS, MUJOCO_CAMERA, Readout
+from h2r_envs.bimanual.scene import TABLE_OFFSET, scene_class
+from h2r_envs.core import H2REnv
+from h2r_envs.lighting import SceneLighting
+from h2r_envs.rendering import MujocoCameras
+from h2r_envs.robomimic.robosuite_setup import (
+    COLLISION_GROUPS,
+    ROBOSUITE_KWARGS,
+    _quiet_robosuite,
+    controller_config,
+    mujoco_warnings,
+    seeded_global_numpy,
+)
+from h2r_envs.specs import task_spec
+from h2r_envs.ur5gripper.env import agent_pos_low
+
+
+class BimanualEnv(H2REnv):
+    """One dual-arm task; see the module docstring. A subclass names its suite and robot.
+
+    Args:
+        task: The task name (``PlaceToy``), fixed by the registered id.
+        **options: ``cameras``, ``image_size`` (default 128), ``lighting``, ``obs_mode``, ``lazy_pixels``,
+            ``render_mode``: see :class:`h2r_envs.core.H2REnv`.
+    """
+
+    suite = ""
+    robot = ""
+
+    def __init__(self, task: str, *, image_size: int = 128, **options):
+        spec = task_spec(self.suite, task)
+        super().__init__(spec, image_size=image_size, **options)
+        self.task = task
+        self._task = spec.params
+        _quiet_robosuite()
+        kwargs = {k: ROBOSUITE_KWARGS[k] for k in ("control_freq", "ignore_done")}
+        with seeded_global_numpy(0):
+            self._rs = scene_class()(self._task, robots=[self.robot, self.robot], controller_configs=controller_config(),
+                                     has_renderer=False, has_offscreen_renderer=False, use_camera_obs=False,
+                                     hard_reset=False, horizon=10**6, **kwargs)
+            self._obs = self._rs.reset()
+        self._model, self._data = self._rs.sim.model._model, self._rs.sim.data._data
+        # its GL context is made by the first frame, in the process that draws it
+        self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
+        self._scene_lighting = SceneLighting(self._model, self._data)
+        self._sites = {arm: r.eef_site_id["right"] for arm, r in zip(ARMS, self._rs.robots)}
+        self._movable = [p for p in self._task.parts if not p.fixed]
+        self._start_z = {p.name: 0.0 for p in self._movable}
+        low = agent_pos_low(len(self._obs["robot0_gripper_qpos"]))
+        self._pos_lo = np.concatenate([low, low])
+        self._build_spaces(self._rs.action_dim, spaces.Box(self._pos_lo, -self._pos_lo, dtype=np.float32),
+                           spaces.Box(-np.inf, np.inf, (len(self._state_vector()),), np.float32))
+
+    @property
+    def robosuite_env(self):
+        """The robosuite env inside (the experts read its state)."""
+        return self._rs
+
+    def eef_pose(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
+        """``arm``'s end-effector site position and rotation matrix (world)."""
+        d, site = self._rs.sim.data, self._sites[arm]
+        return np.array(d.site_xpos[site]), np.array(d.site_xmat[site]).reshape(3, 3)
+
+    def gripper_qpos(self, arm: str) -> np.ndarray:
+        return np.array(self._obs[f"robot{ARMS.index(arm)}_gripper_qpos"])
+
+    # --- hooks ------------------------------------------------------------------------------------
+    def _sim_reset(self) -> None:
+        rs, rng = self._rs, self.np_random
+        with seeded_global_numpy(int(rng.integers(2**31))):
+            rs.reset()
+        for robot in rs.robots:  # the soft reset keeps the grippers' integrated command
+            for gripper in robot.gripper.values():
+                gripper.current_action = np.zeros_like(gripper.current_action)
+        poses = {}
+        for p in self._task.parts:
+            x_lo, x_hi, y_lo, y_hi = p.region
+            x, y = rng.uniform(x_lo, x_hi), rng.uniform(y_lo, y_hi)
+            turn = float(rng.uniform(-p.yaw_range, p.yaw_range))
+            if p.start_in is None:
+                poses[p.name] = (TABLE_OFFSET + [x, y, p.rest_z], turn)
+            else:  # in its container's frame (declared earlier in the task's parts)
+                base, base_yaw = poses[p.start_in]
+                c, s = np.cos(base_yaw), np.sin(base_yaw)
+                poses[p.name] = (base + [c * x - s * y, s * x + c * y, p.rest_z], base_yaw + turn)
+        rs.place(poses)
+        self._data.qacc_warmstart[:] = 0.0  # the one thing a soft reset keeps from the last episode
+        rs.sim.forward()
+        self._obs = rs._get_observations(force_update=True)
+        self._start_z = {p.name: float(rs.part_pos(p.name)[2]) for p in self._movable}
+        self._cameras.refresh()
+
+    def _sim_step(self, action: np.ndarray):
+        self._obs, _, _, _ = self._rs.step(action.astype(np.float64))
+        info = self._sim_evaluate()
+        return float(info["is_success"]), False, info
+
+    def readout(self) -> Readout:
+        """The simulator quantities the rubric reads."""
+        rs = self._rs
+        names = [p.name for p in self._task.parts]
+        pos = {n: rs.part_pos(n) for n in names}
+        yaw = {n: float(np.arctan2(r[1, 0], r[0, 0])) for n, r in ((n, rs.part_rot(n)) for n in names)}
+        return Readout(pos=pos, yaw=yaw, lifted={p.name: float(pos[p.name][2]) - self._start_z[p.name] for p in self._movable},
+                       grasped={arm: {p.name: rs.grasped(arm, p.name) for p in self._movable} for arm in ARMS},
+                       table_z=float(TABLE_OFFSET[2]), touch={n: rs.touch_grams(n) for n in rs.touch_adr})
+
+    def _sim_evaluate(self) -> dict[str, Any]:
+        r, t = self.readout(), self._task
+        info = {"is_success": bool(t.success(r)), "subgoals": {k: bool(v) for k, v in t.subgoals(r).items()}}
+        for name, grams in r.touch.items():
+            info[f"{name}_grams"] = round(grams, 1)
+        return info
+
+    def _render_camera(self, camera: str) -> np.ndarray:
+        return self._cameras.render(self._data, MUJOCO_CAMERA[camera])
+
+    def _agent_pos(self) -> np.ndarray:
+        o = self._obs
+        p = np.concatenate([np.concatenate([o[f"robot{i}_eef_pos"], o[f"robot{i}_eef_quat"], o[f"robot{i}_gripper_qpos"]])
+                            for i in range(len(ARMS))])
+        return np.clip(p.astype(np.float32), self._pos_lo, -self._pos_lo)
+
+    def _physics_warnings(self) -> int:
+        return mujoco_warnings(self._data)
+
+    def _state_vector(self) -> np.ndarray:
+        rs = self._rs
+        parts = []
+        for p in self._task.parts:
+            if p.fixed:
+                yaw = np.arctan2(*rs.part_rot(p.name)[[1, 0], 0])
+                parts.append(np.concatenate([rs.part_pos(p.name), [np.sin(yaw), np.cos(yaw)]]))
+            else:
+                parts.append(np.concatenate([rs.part_pos(p.name), rs.part_quat(p.name)]))
+        proprio = [self._obs[f"robot{i}_proprio-state"] for i in range(len(ARMS))]
+        return np.concatenate([*parts, *proprio]).astype(np.float32)
+
+    def privileged_state(self) -> np.ndarray:
+        return self._state_vector()
+
+    def close(self) -> None:
+        self._cameras.close()
+        self._rs.close()
+
+
+class DualFrankaEnv(BimanualEnv):
+    """Two Franka Panda arms with their grippers (robosuite's ``Panda``)."""
+
+    suite = "dualfranka"
+    robot = "Panda"
+
+
+class DualUR5eEnv(BimanualEnv):
+    """Two UR5e arms with Robotiq 2F-85 grippers (robosuite's ``UR5e`` and its default gripper)."""
+
+    suite = "dualur5e"
+    robot = "UR5e"

@@ -1,0 +1,113 @@
+"""What a dual-arm replica task is made of (declarations only; no simulator is imported here).
+
+Two arms side by side at the long edge of a table, robosuite's ``parallel`` configuration: ``right``
+is robosuite's ``robot0`` (at -y), ``left`` its ``robot1`` (at +y), both facing +x. A task lists its
+parts -- movable boxes and our MJCF objects with free joints, and fixtures with none -- each with the
+region it starts in, and the rubric computed from a :class:`Readout`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+#: The arms in robosuite's robot order (the action and ``agent_pos`` are concatenated in this order).
+ARMS = ("right", "left")
+CAMERAS = ("front", "left_wrist", "right_wrist")
+#: Where each of our camera names lives in the robosuite model.
+MUJOCO_CAMERA = {"front": "front", "right_wrist": "robot0_eye_in_hand", "left_wrist": "robot1_eye_in_hand"}
+
+Region = tuple[float, float, float, float]
+"""``(x_lo, x_hi, y_lo, y_hi)`` relative to the table's top centre (m), +x away from the robots, +y left."""
+
+
+@dataclass(frozen=True)
+class Part:
+    """One object of a task.
+
+    Attributes:
+        name: Its name in the model and in the state vector.
+        region: Where its origin starts (uniform).
+        size: Half sizes (m) of a box (robosuite ``BoxObject``); ``None`` for an MJCF object.
+        asset: An MJCF file under ``h2r_envs/assets`` (``bimanual/blue_bowl.xml``).
+        rgba: A box's colour (an MJCF object has its own material).
+        fixed: A fixture: no joint, posed per reset in the model.
+        yaw_range: Turned uniformly within +- this (rad).
+        rest_z: Height of its origin above the table top when it rests (a box: its half height); for a
+            part that starts in another, above that one's origin.
+        start_in: The part it starts in (``pink_box``): ``region`` is then relative to that part's
+            origin, in its frame.
+        ball: A sphere of radius ``size[0]`` (robosuite ``BallObject``) instead of a box.
+        rolling: Rolling friction of its geoms (MuJoCo ``condim`` 6; crumpled paper rolls a little and
+            stops): ``None`` keeps robosuite's contacts.
+        touch_site: A site of the MJCF object whose contact normal forces a MuJoCo touch sensor reads
+            (the scale's ``pad``): ``info[f"{name}_grams"]``, the load on it in grams.
+    """
+
+    name: str
+    region: Region
+    size: tuple[float, float, float] | None = None
+    asset: str | None = None
+    rgba: tuple[float, float, float] = (0.8, 0.8, 0.8)
+    fixed: bool = False
+    yaw_range: float = 0.0
+    rest_z: float = 0.0
+    start_in: str | None = None
+    ball: bool = False
+    rolling: float | None = None
+    touch_site: str | None = None
+
+
+@dataclass(frozen=True)
+class Readout:
+    """What the rubric of a step is computed from (world frame, m)."""
+
+    pos: dict[str, np.ndarray]
+    """Every part's origin."""
+    yaw: dict[str, float]
+    """Every part's heading about the vertical (rad)."""
+    lifted: dict[str, float]
+    """How far each movable part is above where it started."""
+    grasped: dict[str, dict[str, bool]]
+    """``grasped[arm][part]``: robosuite's grasp check (both fingers' pads on the part)."""
+    table_z: float
+    touch: dict[str, float]
+    """Each touch sensor's load (grams), by part name."""
+
+    def held(self, part: str) -> bool:
+        """Either arm holds ``part``."""
+        return any(g[part] for g in self.grasped.values())
+
+
+@dataclass(frozen=True)
+class BimanualTask:
+    """The robosuite side of one dual-arm task."""
+
+    parts: tuple[Part, ...]
+    subgoals: Callable[[Readout], dict[str, bool]]
+    success: Callable[[Readout], bool]
+    front_camera: tuple[tuple[float, float, float], tuple[float, float, float]] = ((0.40, 0.0, 0.72),
+                                                                                  (-0.06, 0.0, 0.0))
+    """The ``front`` camera's (position, look-at point) relative to the table's top centre: high across the
+    table from the arms, looking down at the workspace between them."""
+
+    def part(self, name: str) -> Part:
+        return next(p for p in self.parts if p.name == name)
+
+
+def inside(r: Readout, name: str, container: str, radius: float, depth: float) -> bool:
+    """``name``'s origin within ``radius`` (xy) of ``container``'s, at most ``depth`` above its base and
+    not held: resting in it."""
+    d = r.pos[name] - r.pos[container]
+    return float(np.linalg.norm(d[:2])) < radius and -0.005 < d[2] < depth and not r.held(name)
+
+
+def inside_box(r: Readout, name: str, box: str, half: tuple[float, float], depth: float) -> bool:
+    """``name``'s origin within the open box's inner footprint (``half``: inner half sizes in the box's
+    frame) and below its rim ``depth``, not held."""
+    d = r.pos[name] - r.pos[box]
+    c, s = np.cos(-r.yaw[box]), np.sin(-r.yaw[box])
+    x, y = c * d[0] - s * d[1], s * d[0] + c * d[1]
+    return abs(x) < half[0] and abs(y) < half[1] and d[2] < depth and not r.held(name)
