@@ -1,7 +1,9 @@
 """Scripted experts of the dual-Franka replicas (the step machinery is :mod:`h2r_envs.bimanual.expert`).
 
-The Panda's fingers close along the world y axis when the gripper points down at the start; the toy
-lies along y, so each arm turns its gripper a quarter turn (plus the toy's yaw) to close across it.
+The Panda's fingers close along the world y axis when the gripper points down at the start. The toy
+lies along y, so each arm turns its gripper a quarter turn (plus the toy's yaw) to close across it; the
+cup is held by its wall and the bottle by its tab, both as they stand; for the sweep both hands turn a
+quarter turn, so that their narrow sides face each other where the brush meets the dustpan.
 """
 
 from __future__ import annotations

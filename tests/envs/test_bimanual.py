@@ -150,3 +150,13 @@ def test_sweep_rubbish_needs_every_piece_on_the_dustpans_floor():
     assert u.evaluate_state()["subgoals"]["swept"] and u.evaluate_state()["is_success"]
     _put(env, "rubbish2", pan + [0.0, 0.09, 0.009])  # in front of the pan, on the table
     assert not u.evaluate_state()["is_success"]
+
+
+def test_the_paper_preset_shows_the_policy_all_three_cameras_and_quick_the_front_one():
+    from h2r_eval.presets import PRESETS
+
+    spec = suite_specs("dualur5e")[0]
+    assert PRESETS["paper"].for_task(spec).cameras == ("front", "left_wrist", "right_wrist")
+    assert PRESETS["quick"].for_task(spec).cameras is None  # the task's default camera, front
+    assert "cameras" not in PRESETS["quick"].for_task(spec).as_dict(), "run ids of presets without it stay put"
+    assert PRESETS["paper"].for_task(spec).as_dict()["cameras"] == ("front", "left_wrist", "right_wrist")
