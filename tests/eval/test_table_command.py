@@ -101,10 +101,9 @@ def test_tables_print_the_paper_beside_what_results_hold(table, tmp_path, capsys
         assert "Pick up the cube" in out and "(9/20)" in out and "(13/20)" in out
     elif table == "uva_backbone":
         assert "unsupported here: the UVA policy" in out and "(0.20)" in out
-    elif table == "real_world":  # the dual-arm Franka replicas are not registered yet
-        assert "needs" in out and "h2r/DualFranka-PlaceToy-v0" in out
-    else:
-        assert "needs" not in out, "every env of the table is registered"
+    if table == "real_world":  # the dual-arm Franka replicas are its last three columns, beside the paper's
+        assert "PlaceToy" in out and "WeighSauce" in out and "not run (10.0)" in out
+    assert "needs" not in out, "every env of the table is registered"
     assert (tmp_path / "tables" / f"{table}.json").is_file(), "kept for the HTML leaderboard"
 
 
