@@ -13,11 +13,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from h2r_envs.specs import TaskSpec, register_task
+
 #: The arms in robosuite's robot order (the action and ``agent_pos`` are concatenated in this order).
 ARMS = ("right", "left")
 CAMERAS = ("front", "left_wrist", "right_wrist")
 #: Where each of our camera names lives in the robosuite model.
 MUJOCO_CAMERA = {"front": "front", "right_wrist": "robot0_eye_in_hand", "left_wrist": "robot1_eye_in_hand"}
+
+#: The paper's protocol for its dual-arm tasks: 300 demos, three cameras, DP / ACT 9,000 epochs (we
+#: evaluate 50 rollouts); ``quick`` is sized for a CPU: 30 demos, the front camera.
+PRESET_OVERRIDES = {
+    "paper": {"n_demos": 300, "n_eval_episodes": 50, "image_size": 128, "cameras": CAMERAS,
+              "training": {"dp": {"epochs": 9000}, "act": {"epochs": 9000}}},
+    "quick": {"n_demos": 30, "n_eval_episodes": 25, "image_size": 96, "encoder_input_size": 112},
+    "smoke": {"max_episode_steps": 30},
+}
+#: A part counts as lifted this far above where it started (m).
+LIFTED = 0.03
 
 Region = tuple[float, float, float, float]
 """``(x_lo, x_hi, y_lo, y_hi)`` relative to the table's top centre (m), +x away from the robots, +y left."""
@@ -111,3 +124,26 @@ def inside_box(r: Readout, name: str, box: str, half: tuple[float, float], depth
     c, s = np.cos(-r.yaw[box]), np.sin(-r.yaw[box])
     x, y = c * d[0] - s * d[1], s * d[0] + c * d[1]
     return abs(x) < half[0] and abs(y) < half[1] and d[2] < depth and not r.held(name)
+
+
+def declare(suite_id: str, env_class: str, simulator: str, assets: tuple[str, ...], tags: tuple[str, ...], task: str,
+            instruction: str, sim: BimanualTask, subgoals: tuple[str, ...], steps: int) -> TaskSpec:
+    """Register one dual-arm task ``h2r/<suite_id>-<task>-v0`` (its expert: ``<suite>.expert:<task>Expert``)."""
+    suite = suite_id.lower()
+    return register_task(TaskSpec(
+        env_id=f"h2r/{suite_id}-{task}-v0",
+        suite=suite,
+        task=task,
+        entry_point=f"h2r_envs.bimanual.env:{env_class}",
+        expert=f"h2r_envs.{suite}.expert:{task}Expert",
+        simulator=simulator,
+        cameras=CAMERAS,
+        default_cameras=("front",),
+        max_episode_steps=steps,
+        instruction=instruction,
+        subgoals=subgoals,
+        assets=assets,
+        preset_overrides=PRESET_OVERRIDES,
+        tags=("sim", "robosuite", "real-replica", *tags, "bimanual"),
+        params=sim,
+    ))

@@ -11,26 +11,17 @@ from __future__ import annotations
 
 import math
 
-from h2r_envs.bimanual.layout import CAMERAS, BimanualTask, Part, Readout, inside_box
-from h2r_envs.specs import TaskSpec, register_task
+from h2r_envs.bimanual.layout import LIFTED, BimanualTask, Part, Readout, declare, inside_box
+from h2r_envs.specs import TaskSpec
 
+SIMULATOR = "robosuite 1.5.1 two `Panda` + `PandaGripper` (OSC pose, parallel layout), our tabletop scene"
 ASSETS = (*(f"robosuite:models/assets/{p}" for p in (
     "arenas", "robots/panda", "grippers/panda_gripper.xml", "grippers/meshes/panda_gripper", "bases",
     "textures")), "h2r_envs:assets/bimanual")
-#: The paper's protocol for its dual-arm tasks: 300 demos, three cameras, DP / ACT 9,000 epochs (we
-#: evaluate 50 rollouts); ``quick`` is sized for a CPU: 30 demos, the front camera.
-PRESET_OVERRIDES = {
-    "paper": {"n_demos": 300, "n_eval_episodes": 50, "image_size": 128, "cameras": CAMERAS,
-              "training": {"dp": {"epochs": 9000}, "act": {"epochs": 9000}}},
-    "quick": {"n_demos": 30, "n_eval_episodes": 25, "image_size": 96, "encoder_input_size": 112},
-    "smoke": {"max_episode_steps": 30},
-}
 #: The toy: a bar (half sizes, m) lying across the table's centre line, so that each arm can hold one end.
 TOY_HALF = (0.02, 0.08, 0.02)
 #: Inner half sizes (m) and rim height of the open boxes (``scripts/make_bimanual_assets.py``).
 BOX_INNER, BOX_RIM = (0.074, 0.104), 0.07
-#: A part counts as lifted this far above where it started (m).
-LIFTED = 0.03
 
 
 def _toy_subgoals(r: Readout) -> dict[str, bool]:
@@ -40,23 +31,7 @@ def _toy_subgoals(r: Readout) -> dict[str, bool]:
 
 
 def _declare(task: str, instruction: str, sim: BimanualTask, subgoals: tuple[str, ...], steps: int) -> TaskSpec:
-    return register_task(TaskSpec(
-        env_id=f"h2r/DualFranka-{task}-v0",
-        suite="dualfranka",
-        task=task,
-        entry_point="h2r_envs.bimanual.env:DualFrankaEnv",
-        expert=f"h2r_envs.dualfranka.expert:{task}Expert",
-        simulator="robosuite 1.5.1 two `Panda` + `PandaGripper` (OSC pose, parallel layout), our tabletop scene",
-        cameras=CAMERAS,
-        default_cameras=("front",),
-        max_episode_steps=steps,
-        instruction=instruction,
-        subgoals=subgoals,
-        assets=ASSETS,
-        preset_overrides=PRESET_OVERRIDES,
-        tags=("sim", "robosuite", "real-replica", "franka", "bimanual"),
-        params=sim,
-    ))
+    return declare("DualFranka", "DualFrankaEnv", SIMULATOR, ASSETS, ("franka",), task, instruction, sim, subgoals, steps)
 
 
 PINK, BLUE, ORANGE = (0.95, 0.55, 0.7), (0.2, 0.35, 0.9), (0.95, 0.5, 0.1)

@@ -12,22 +12,13 @@ from __future__ import annotations
 
 import math
 
-from h2r_envs.bimanual.layout import CAMERAS, BimanualTask, Part, Readout, inside
-from h2r_envs.specs import TaskSpec, register_task
+from h2r_envs.bimanual.layout import LIFTED, BimanualTask, Part, Readout, declare, inside
+from h2r_envs.specs import TaskSpec
 
+SIMULATOR = "robosuite 1.5.1 two `UR5e` + `Robotiq85Gripper` (OSC pose, parallel layout), our tabletop scene"
 ASSETS = (*(f"robosuite:models/assets/{p}" for p in (
     "arenas", "robots/ur5e", "grippers/robotiq_gripper_85.xml", "grippers/meshes/robotiq_85_gripper", "bases",
     "textures")), "h2r_envs:assets/bimanual")
-#: The paper's protocol for its dual-arm tasks: 300 demos, three cameras, DP / ACT 9,000 epochs (we
-#: evaluate 50 rollouts); ``quick`` is sized for a CPU: 30 demos, the front camera.
-PRESET_OVERRIDES = {
-    "paper": {"n_demos": 300, "n_eval_episodes": 50, "image_size": 128, "cameras": CAMERAS,
-              "training": {"dp": {"epochs": 9000}, "act": {"epochs": 9000}}},
-    "quick": {"n_demos": 30, "n_eval_episodes": 25, "image_size": 96, "encoder_input_size": 112},
-    "smoke": {"max_episode_steps": 30},
-}
-#: A part counts as lifted this far above where it started (m).
-LIFTED = 0.03
 #: The green bowl (outer radius 0.048) rests in the blue one (inner radius 0.062) within this of its centre.
 BOWL_SLACK = 0.03
 #: Block half sides (m): red, the base, is the largest.
@@ -56,23 +47,7 @@ def _tower(r: Readout) -> bool:
 
 
 def _declare(task: str, instruction: str, sim: BimanualTask, subgoals: tuple[str, ...], steps: int) -> TaskSpec:
-    return register_task(TaskSpec(
-        env_id=f"h2r/DualUR5e-{task}-v0",
-        suite="dualur5e",
-        task=task,
-        entry_point="h2r_envs.bimanual.env:DualUR5eEnv",
-        expert=f"h2r_envs.dualur5e.expert:{task}Expert",
-        simulator="robosuite 1.5.1 two `UR5e` + `Robotiq85Gripper` (OSC pose, parallel layout), our tabletop scene",
-        cameras=CAMERAS,
-        default_cameras=("front",),
-        max_episode_steps=steps,
-        instruction=instruction,
-        subgoals=subgoals,
-        assets=ASSETS,
-        preset_overrides=PRESET_OVERRIDES,
-        tags=("sim", "robosuite", "real-replica", "ur5", "bimanual"),
-        params=sim,
-    ))
+    return declare("DualUR5e", "DualUR5eEnv", SIMULATOR, ASSETS, ("ur5",), task, instruction, sim, subgoals, steps)
 
 
 PLACE_BOWL = _declare("PlaceBowl", "place the green bowl on the blue bowl", BimanualTask(
