@@ -34,6 +34,7 @@ from h2r_envs.rendering import MujocoCameras
 from h2r_envs.robomimic.robosuite_setup import (
     COLLISION_GROUPS,
     ROBOSUITE_KWARGS,
+    RobosuiteAccess,
     _quiet_robosuite,
     controller_config,
     mujoco_warnings,
@@ -43,7 +44,7 @@ from h2r_envs.specs import task_spec
 from h2r_envs.ur5gripper.env import agent_pos_low
 
 
-class BimanualEnv(H2REnv):
+class BimanualEnv(RobosuiteAccess, H2REnv):
     """One dual-arm task; see the module docstring. A subclass names its suite and robot.
 
     Args:
@@ -79,13 +80,8 @@ class BimanualEnv(H2REnv):
         self._build_spaces(self._rs.action_dim, spaces.Box(self._pos_lo, -self._pos_lo, dtype=np.float32),
                            spaces.Box(-np.inf, np.inf, (len(self._state_vector()),), np.float32))
 
-    @property
-    def robosuite_env(self):
-        """The robosuite env inside (the experts read its state)."""
-        return self._rs
-
     def eef_pose(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
-        """``arm``'s end-effector site position and rotation matrix (world)."""
+        """``arm``'s end-effector site position and rotation matrix (world); two arms, so by name."""
         d, site = self._rs.sim.data, self._sites[arm]
         return np.array(d.site_xpos[site]), np.array(d.site_xmat[site]).reshape(3, 3)
 
@@ -95,11 +91,7 @@ class BimanualEnv(H2REnv):
     # --- hooks ------------------------------------------------------------------------------------
     def _sim_reset(self) -> None:
         rs, rng = self._rs, self.np_random
-        with seeded_global_numpy(int(rng.integers(2**31))):
-            rs.reset()
-        for robot in rs.robots:  # the soft reset keeps the grippers' integrated command
-            for gripper in robot.gripper.values():
-                gripper.current_action = np.zeros_like(gripper.current_action)
+        self._soft_reset(rng)
         poses = {}
         for p in self._task.parts:
             x_lo, x_hi, y_lo, y_hi = p.region

@@ -193,12 +193,13 @@ class RobosuiteAccess:
         return np.array(d.site_xpos[self._site]), np.array(d.site_xmat[self._site]).reshape(3, 3)
 
     def _soft_reset(self, rng: np.random.Generator) -> None:
-        """robosuite's soft reset, its global-NumPy draws (initial-joint noise) seeded from ``rng``, and the
-        grippers' integrated command, which that reset keeps from the last episode, zeroed."""
+        """robosuite's soft reset, its global-NumPy draws (initial-joint noise) seeded from ``rng``, and every
+        robot's grippers' integrated command, which that reset keeps from the last episode, zeroed."""
         with seeded_global_numpy(int(rng.integers(2**31))):
             self._rs.reset()
-        for gripper in self._rs.robots[0].gripper.values():
-            gripper.current_action = np.zeros_like(gripper.current_action)
+        for robot in self._rs.robots:
+            for gripper in robot.gripper.values():
+                gripper.current_action = np.zeros_like(gripper.current_action)
 
 
 def mujoco_warnings(data) -> int:
