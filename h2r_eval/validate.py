@@ -189,13 +189,13 @@ def check_weights(names) -> None:
 
 def validate(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str] | None = None,
              encoders: tuple[str, ...] = ENCODERS, results_dir: Path = RESULTS_DIR, policy_options=None,
-             env_options: dict | None = None, progress: bool = True, log=print) -> SuiteValidity:
+             env_options: dict | None = None, progress: bool = True, workers: int = 1, log=print) -> SuiteValidity:
     """Run (or resume) the protocol's runs on one suite and assess them (see the module docstring)."""
     from h2r_eval.pipeline import RunRequest, run
 
     requests = [RunRequest(encoder=e, suite=suite, policy=policy, preset=preset, tasks=tasks,
                            env_options=dict(env_options or {}), policy_options=dict(policy_options or {}),
-                           results_dir=results_dir, progress=progress) for e in encoders]
+                           results_dir=results_dir, progress=progress, workers=workers) for e in encoders]
     for r in requests:  # every name is checked before any work starts
         r.validate()
     check_weights(encoders)

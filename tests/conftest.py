@@ -7,6 +7,9 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ.setdefault(_var, "2")
+# `--workers auto` runs the envs in one process per torch thread; the suite runs them in-process (spawning
+# workers for every small CLI cell costs more than it saves) and tests the workers in tests/eval/test_envpool.py.
+os.environ.setdefault("H2R_WORKERS", "1")
 
 import gymnasium as gym  # noqa: E402
 import pytest  # noqa: E402

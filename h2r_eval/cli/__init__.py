@@ -56,6 +56,11 @@ def _seeds(text: str) -> list[int]:
         raise argparse.ArgumentTypeError(f"seeds must be comma-separated integers, got '{text}'") from None
 
 
+def _workers(text: str) -> int | str:
+    """``auto`` (resolved once torch's threads are capped: see :func:`h2r_eval.cli.commands.workers`) or N."""
+    return "auto" if text.strip().lower() == "auto" else _positive(text)
+
+
 def _positive(text: str) -> int:
     try:
         v = int(text)
@@ -115,9 +120,10 @@ def _add_run(sub) -> None:
                      help="any policy setting by name, e.g. --option epochs=50 (see h2r-eval policies)")
     run.add_argument("--save-policies", type=Path, metavar="DIR",
                      help="save each trained policy under DIR/<run id>/<task>-seed<k> (weights + h2r_policy.json)")
-    run.add_argument("--workers", type=_positive, default=1, metavar="N",
-                     help="processes the expert demos are recorded and the evaluation envs run in (default 1: "
-                          "this process); the demos and episodes do not depend on it")
+    run.add_argument("--workers", type=_workers, default="auto", metavar="N|auto",
+                     help="processes the expert demos are recorded and the evaluation envs run in (default auto: "
+                          "one per CPU thread torch may use, $H2R_WORKERS when set; 1: this process); the demos "
+                          "and episodes do not depend on it")
     _add_executor(run)
     _add_common(run, suite_required=True)
 
@@ -138,8 +144,9 @@ def _add_demos(sub) -> None:
     dsub = demos.add_subparsers(dest="demos_command", required=True, parser_class=_Parser)
     rec = dsub.add_parser("record", help="record expert demos into the demo store")
     rec.add_argument("--n", type=_positive, help="demos per task (default: the preset's)")
-    rec.add_argument("--workers", type=_positive, default=1, metavar="N",
-                     help="processes recording at once (default 1: this process); the demos do not depend on it")
+    rec.add_argument("--workers", type=_workers, default="auto", metavar="N|auto",
+                     help="processes recording at once (default auto: one per CPU thread torch may use, "
+                          "$H2R_WORKERS when set; 1: this process); the demos do not depend on it")
     _add_common(rec, suite_required=True)
     exp = dsub.add_parser("export", help="export recorded demos to a LeRobotDataset")
     exp.add_argument("--n", type=_positive, help="demos per task (default: the preset's)")
@@ -207,6 +214,8 @@ def _add_validate(sub) -> None:
     val.add_argument("--demo-density", choices=("sparse", "dense"), help="RLBench: keyframe or dense demos")
     val.add_argument("--results", type=Path, default=Path("results"), help="results directory (default: results)")
     val.add_argument("--out", type=Path, help="also write the Markdown report to this file")
+    val.add_argument("--workers", type=_workers, default="auto", metavar="N|auto",
+                     help="env worker processes, as for run (default auto); the episodes do not depend on it")
     _add_common(val, suite_required=True)
 
 

@@ -39,6 +39,25 @@ def _env_options(args) -> dict:
     return env_options
 
 
+def workers(args) -> int:
+    """``--workers``: N as given; ``auto`` (the default) is ``$H2R_WORKERS`` when set (the test suite sets 1),
+    else the CPU threads torch may use (capped to this process's cores by the CLI), so that a 2-core
+    laptop renders in 2 processes and a 16-core node in 16."""
+    value = getattr(args, "workers", 1)
+    if value != "auto":
+        return int(value)
+    import os
+
+    env = os.environ.get("H2R_WORKERS", "").strip()
+    if env:
+        if not env.isdigit() or int(env) < 1:
+            raise ConfigError(f"H2R_WORKERS must be a positive integer, got '{env}'")
+        return int(env)
+    import torch
+
+    return max(1, torch.get_num_threads())
+
+
 def _executor(args):
     """``--executor`` and its options as one ``execute(request) -> RunRecord`` (options checked now)."""
     from h2r_eval.executors import check_options, get_executor
@@ -65,7 +84,7 @@ def cmd_run(args) -> int:
                    end_on_success=not args.no_end_on_success, checkpoint=args.checkpoint,
                    policy_options=policy_options(args), eval_every=args.eval_every, save_policies=args.save_policies,
                    results_dir=args.results, progress=not args.no_progress, demos=args.demos,
-                   workers=args.workers)
+                   workers=workers(args))
         for e in args.encoder
     ]
     for r in requests:  # every name is checked before any work starts
@@ -99,7 +118,8 @@ def cmd_validate(args) -> int:
 
     result = validate(args.suite, preset=get_preset(args.preset), policy=args.policy, tasks=_split_tasks(args.tasks),
                       encoders=tuple(args.encoders or ENCODERS), results_dir=args.results,
-                      policy_options=dict(args.option), env_options=_env_options(args), progress=not args.no_progress)
+                      policy_options=dict(args.option), env_options=_env_options(args), progress=not args.no_progress,
+                      workers=workers(args))
     command = ["h2r-eval", "validate", "--suite", args.suite, "--policy", args.policy, "--preset", args.preset]
     command += ["--tasks", *args.tasks] if args.tasks else []
     command += ["--encoders", ",".join(args.encoders)] if args.encoders else []
@@ -148,7 +168,7 @@ def cmd_demos(args) -> int:
         cams = tuple(args.cameras) if args.cameras else spec.default_cameras
         demo_set, steps = store.record(spec.env_id, list(range(args.n or task_preset.n_demos)), cameras=cams,
                                        image_size=task_preset.image_size, progress=not args.no_progress,
-                                       workers=getattr(args, "workers", 1))
+                                       workers=workers(args))
         ok = len(demo_set.successful_seeds())
         print(f"{spec.env_id}: {len(demo_set.seeds)} demos ({ok} successful), {steps} new expert steps, {demo_set.directory}")
         if args.demos_command == "export":

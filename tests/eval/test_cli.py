@@ -30,6 +30,7 @@ def _run(*args, env=None):
         (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--seeds", "a"], "comma-separated integers"),
         (["envs", "--suite", "pushtt"], "unknown suite 'pushtt'"),
         (["demos", "record", "--suite", "cortexbench", "--n", "-1"], "positive integer"),
+        (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--workers", "0"], "positive integer"),
         (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--demo-density", "dense"],
          "applies to suites with keyframe and dense demos"),
         (["--encoder", "random-vit-tiny", "--suite", "rlbench", "--demo-density", "dense", "--env-option",
@@ -100,3 +101,24 @@ def test_an_env_option_at_its_default_is_the_default_run():
     assert options(action_mode="keyframe") == {}, "sparse demos are RLBench's default: the same run and result file"
     assert options(action_mode="delta") == {"action_mode": "delta"}
     assert options(action_mode="delta", keyframe_steps=100) == {"action_mode": "delta"}
+
+
+def test_workers_default_to_the_threads_torch_may_use(monkeypatch):
+    """``--workers`` defaults to ``auto``: ``$H2R_WORKERS`` when set, else ``torch.get_num_threads()``."""
+    import torch
+
+    from h2r_base.errors import ConfigError
+    from h2r_eval.cli import build_parser
+    from h2r_eval.cli.commands import workers
+
+    for argv in (["run", "--encoder", "random-vit-tiny", "--suite", "pusht"], ["demos", "record", "--suite", "pusht"]):
+        args = build_parser().parse_args(argv)
+        assert args.workers == "auto"
+        monkeypatch.delenv("H2R_WORKERS", raising=False)
+        assert workers(args) == torch.get_num_threads()
+        monkeypatch.setenv("H2R_WORKERS", "3")
+        assert workers(args) == 3
+        monkeypatch.setenv("H2R_WORKERS", "two")
+        with pytest.raises(ConfigError, match="H2R_WORKERS must be a positive integer"):
+            workers(args)
+    assert workers(build_parser().parse_args(["run", "--encoder", "random-vit-tiny", "--suite", "pusht", "--workers", "4"])) == 4

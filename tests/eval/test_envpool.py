@@ -31,15 +31,16 @@ class FeatureLinear(Actor):
         raise NotImplementedError
 
 
-@pytest.mark.parametrize("env_id,steps", [("h2r/CortexBench-ButtonPress-v0", 12), ("h2r/PushT-PushT-v0", 20)])
-def test_two_workers_give_the_episodes_of_one_process(env_id, steps):
+@pytest.mark.parametrize("env_id,camera,action_dim,steps", [
+    ("h2r/CortexBench-ButtonPress-v0", "corner2", 4, 12), ("h2r/PushT-PushT-v0", "top", 2, 20),
+    ("h2r/RLBench-CloseBox-v0", "front", 7, 3),  # keyframe mode: each step drives the arm for many control steps
+])
+def test_two_workers_give_the_episodes_of_one_process(env_id, camera, action_dim, steps):
     enc = encoders.make("random-vit-tiny", input_size=32)
-    action_dim = 4 if "CortexBench" in env_id else 2
     seeds = [100000, 100001, 100002]
     out = []
     for workers in (1, 2):
-        settings = EvalSettings(cameras=("corner2",) if "CortexBench" in env_id else ("top",), image_size=32,
-                                max_episode_steps=steps, n_envs=3, workers=workers)
+        settings = EvalSettings(cameras=(camera,), image_size=32, max_episode_steps=steps, n_envs=3, workers=workers)
         result = evaluate(env_id, enc, FeatureLinear(enc.dim, action_dim), seeds, settings, progress=False)
         out.append((result.episodes, result.frames_encoded))
     assert_same_episodes(out[0][0], out[1][0])
