@@ -25,22 +25,24 @@ def digest(obs, i):
     return h.hexdigest()
 
 def main():
-    context, ids = sys.argv[1], sys.argv[2:]
-    kwargs = {} if context == "default" else {"context": context}
-    seed, steps, found = 3, 2, {}
-    for env_id in ids:
-        print("vector", env_id, file=sys.stderr, flush=True)
-        vec = gym.make_vec(env_id, num_envs=2, vectorization_mode="async", vector_kwargs=kwargs, image_size=32)
-        rng = np.random.default_rng(0)
-        actions = [rng.uniform(-1, 1, vec.action_space.shape).astype(np.float32) for _ in range(steps)]
-        obs, _ = vec.reset(seed=seed)
-        frames = [[digest(obs, i)] for i in range(2)]
-        for a in actions:
-            obs, *_ = vec.step(a)
-            for i in range(2):
-                frames[i].append(digest(obs, i))
-        vec.close()
-        found[env_id] = {"vector": frames, "actions": [a.tolist() for a in actions]}
+    contexts, ids = sys.argv[1].split(","), sys.argv[2:]
+    seed, steps, found = 3, 2, {env_id: {"vector": {}} for env_id in ids}
+    for context in contexts:
+        kwargs = {} if context == "default" else {"context": context}
+        for env_id in ids:
+            print("vector", context, env_id, file=sys.stderr, flush=True)
+            vec = gym.make_vec(env_id, num_envs=2, vectorization_mode="async", vector_kwargs=kwargs, image_size=32)
+            rng = np.random.default_rng(0)
+            actions = [rng.uniform(-1, 1, vec.action_space.shape).astype(np.float32) for _ in range(steps)]
+            obs, _ = vec.reset(seed=seed)
+            frames = [[digest(obs, i)] for i in range(2)]
+            for a in actions:
+                obs, *_ = vec.step(a)
+                for i in range(2):
+                    frames[i].append(digest(obs, i))
+            vec.close()
+            found[env_id]["vector"][context] = frames
+            found[env_id]["actions"] = [a.tolist() for a in actions]
     for env_id in ids:
         print("single", env_id, file=sys.stderr, flush=True)
         single = []
@@ -61,23 +63,26 @@ if __name__ == "__main__":
 """
 
 
-@pytest.mark.parametrize("context", ["default", "spawn"])
-def test_make_vec_async_matches_single_envs(context, tmp_path):
+def test_make_vec_async_matches_single_envs(tmp_path):
+    """Every id, with the default start method (fork) and with spawn, in one process: the single envs'
+    frames are rendered once for both (the parent draws only after every vector env is closed)."""
     script = tmp_path / "vector_check.py"   # spawn re-imports the main module from a file
     script.write_text(SCRIPT)
-    ids = h2r_ids()
+    ids, contexts = h2r_ids(), ("default", "spawn")
     try:
-        out = subprocess.run([sys.executable, str(script), context, *ids], capture_output=True, text=True,
-                             timeout=600)
+        out = subprocess.run([sys.executable, str(script), ",".join(contexts), *ids], capture_output=True, text=True,
+                             timeout=1200)
     except subprocess.TimeoutExpired as e:
         started = (e.stderr or b"").decode(errors="replace").strip().splitlines()
-        pytest.fail(f"make_vec async ({context}) did not finish in 600 s; last started: {started[-1:]}")
+        pytest.fail(f"make_vec async did not finish in 1200 s; last started: {started[-1:]}")
     assert out.returncode == 0, out.stderr[-3000:]
     found = json.loads(out.stdout.strip().splitlines()[-1])
     assert sorted(found) == ids
     for env_id, runs in found.items():
-        assert runs["vector"] == runs["single"], f"{env_id}: vector-env frames differ from single envs'"
-        assert runs["vector"][0] != runs["vector"][1], f"{env_id}: the two workers got the same seed"
+        for context in contexts:
+            frames = runs["vector"][context]
+            assert frames == runs["single"], f"{env_id}: vector-env frames ({context}) differ from single envs'"
+            assert frames[0] != frames[1], f"{env_id}: the two workers got the same seed ({context})"
 
 
 FORK_SCRIPT = r"""
