@@ -148,6 +148,8 @@ def run_ray(request: RunRequest, *, address: str | None = None, cpus_per_cell: i
             if cpus > available:
                 raise ConfigError(f"each cell asks for {cpus} CPUs but the Ray cluster has {available:g}; "
                                   "pass --cpus-per-cell")
+            # a cell runs its envs in at most as many worker processes as the CPUs it declared
+            request = dataclasses.replace(request, workers=max(1, min(request.workers, cpus)))
             task = ray.remote(compute_cell).options(num_cpus=cpus, num_gpus=gpus, max_retries=1)
             pending = {task.remote(request, env_id, seed, cpus): (env_id, seed) for env_id, seed in todo}
             log(f"[h2r-eval] ray: {len(pending)} cells, {cpus} CPUs and {gpus:g} GPUs each, on a cluster of "
