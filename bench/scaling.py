@@ -7,7 +7,9 @@ rendered here) and ``workers=--workers`` (ours: the envs in spawned worker proce
 the policy here), alternately, ``--repeats`` times each, per suite (CortexBench ButtonPress at
 112 px, Robomimic Lift at 84 px with the encoder at 112: ``quick``'s sizes). Prints episodes/hour
 (median) and the ratio; both runs' episodes must be identical. Target on this 2-core machine: 1.7x
-with 2 workers.
+with 2 workers. Also prints the bound the machine sets: the one-process run's CPU time over its wall
+time is the number of cores it already keeps busy (rendering and torch are multi-threaded), and
+``cores / busy`` is the most any split over processes can gain.
 
 Second comparison (``--peer async``, CortexBench ButtonPress): a BC policy trained here on 15 expert
 demos (random-vit-tiny features, ``quick``'s 400 epochs) so that episodes end at their successes and
@@ -82,14 +84,17 @@ def main() -> None:
     for suite in args.suites.split(","):
         env_id, camera, size, action_dim = SUITES[suite]
         times = {1: [], args.workers: []}
+        busy = []   # the one-process run's CPU time / wall time: cores it already keeps busy
         episodes = {}
         for r in range(args.repeats):
             for workers in ((1, args.workers) if r % 2 == 0 else (args.workers, 1)):
                 settings = EvalSettings(cameras=(camera,), image_size=size, max_episode_steps=args.steps,
                                         n_envs=args.envs, lazy=False, workers=workers)
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 result = evaluate(env_id, enc, FromFeatures(action_dim), eval_seeds(args.episodes), settings, progress=False)
                 times[workers].append(time.perf_counter() - t0)
+                if workers == 1:
+                    busy.append((time.process_time() - c0) / times[1][-1])
                 episodes.setdefault(workers, result.episodes)
                 t = result.timings
                 print(f"  {suite} workers={workers}: {times[workers][-1]:.1f} s (sim {t.sim:.1f}, render {t.render:.1f}, "
@@ -99,6 +104,10 @@ def main() -> None:
         peer, ours = statistics.median(times[1]), statistics.median(times[args.workers])
         print(f"{suite}: {args.workers} workers {3600 * args.episodes / ours:.0f} episodes/h, 1 worker "
               f"{3600 * args.episodes / peer:.0f} episodes/h: ratio {peer / ours:.2f}x (target 1.7x); episodes identical")
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+        u = statistics.median(busy)
+        print(f"{suite}: the 1-worker run keeps {u:.2f} of {cores} cores busy (CPU time / wall time), so no split over "
+              f"processes can beat {cores / u:.2f}x on this machine")
 
 
 def trained_bc(env_id: str, camera: str, size: int, enc, home: Path):
