@@ -94,12 +94,14 @@ def test_lazy_pixels_keep_the_space_true_and_render_the_same_frames(env_id):
         eager.close()
 
 
+@pytest.mark.parametrize("seeds", [pytest.param((0,), id="seed0"), pytest.param((1, 2), id="seeds1-2", marks=pytest.mark.slow)])
 @pytest.mark.parametrize("env_id", IDS)
-def test_expert_solves_the_first_seeds(env_id):
+def test_expert_solves_the_first_seeds(env_id, seeds):
+    """Seed 0 of every id in the default suite (``h2r-eval envs`` measures 50 seeds); seeds 1-2 in ``slow``."""
     env = gym.make(env_id, obs_mode="state")
     expert = experts.make(env_id)
     try:
-        for seed in (0, 1):
+        for seed in seeds:
             steps = list(experts.run_expert(env, expert, seed))
             assert steps[-1].info["is_success"], f"expert failed on seed {seed}"
             reached = {k for s in steps for k, v in s.info["subgoals"].items() if v}
