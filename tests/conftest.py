@@ -25,6 +25,28 @@ def h2r_ids() -> list[str]:
     return sorted(i for i in gym.registry if i.startswith("h2r/"))
 
 
+def one_per_suite(ids: list[str]) -> list[str]:
+    """The first id of each suite among ``ids``, in order."""
+    return [p.values[0] for p in per_suite_params(ids) if not p.marks]
+
+
+def per_suite_params(cases: list, ids: list[str] | None = None, *, env_id_of=lambda case: case,
+                     variant_of=lambda case: "") -> list:
+    """``cases`` as pytest params: the first case of each suite (and variant) in the default run, the
+    others marked ``slow`` -- ``make test-all`` runs every id; the ids of a suite share its simulator
+    and code, and the costly per-id tests would otherwise take most of the default suite's time."""
+    from h2r_envs.specs import get_spec
+
+    seen: set[tuple[str, str]] = set()
+    out = []
+    for case, name in zip(cases, ids or [str(c) for c in cases]):
+        key = (get_spec(env_id_of(case)).suite, variant_of(case))
+        marks = () if key not in seen else pytest.mark.slow
+        seen.add(key)
+        out.append(pytest.param(*(case if isinstance(case, tuple) else (case,)), id=name, marks=marks))
+    return out
+
+
 @pytest.fixture(scope="session", autouse=True)
 def h2r_home(tmp_path_factory):
     home = tmp_path_factory.mktemp("h2r_home")

@@ -17,9 +17,12 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from h2r_envs import experts, get_spec
 from h2r_envs.core import FlatDictObservation
-from tests.conftest import h2r_ids
+from tests.conftest import h2r_ids, per_suite_params
 
 IDS = h2r_ids()
+#: The costly per-id tests (a full check_env, an expert episode, two renderers) run on the first id of
+#: each suite by default and on every id in ``slow`` (``make test-all``).
+COSTLY = per_suite_params(IDS)
 
 
 def test_registry_has_the_cortexbench_tasks():
@@ -37,7 +40,7 @@ def test_gymnasium_check_env_pixels(env_id):
         env.close()
 
 
-@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("env_id", COSTLY)
 def test_gymnasium_check_env_state(env_id):
     env = gym.make(env_id, obs_mode="state", render_mode="rgb_array", image_size=64)
     try:
@@ -47,7 +50,7 @@ def test_gymnasium_check_env_state(env_id):
         env.close()
 
 
-@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("env_id", COSTLY)
 def test_sb3_check_env_flat_dict_warnings_are_errors(env_id):
     env = FlatDictObservation(gym.make(env_id, image_size=64))
     try:
@@ -77,7 +80,7 @@ def test_info_is_the_declared_layout(env_id):
         env.close()
 
 
-@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("env_id", COSTLY)
 def test_lazy_pixels_keep_the_space_true_and_render_the_same_frames(env_id):
     lazy, eager = gym.make(env_id, image_size=48, lazy_pixels=True), gym.make(env_id, image_size=48)
     try:
@@ -95,9 +98,10 @@ def test_lazy_pixels_keep_the_space_true_and_render_the_same_frames(env_id):
 
 
 @pytest.mark.parametrize("seeds", [pytest.param((0,), id="seed0"), pytest.param((1, 2), id="seeds1-2", marks=pytest.mark.slow)])
-@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("env_id", COSTLY)
 def test_expert_solves_the_first_seeds(env_id, seeds):
-    """Seed 0 of every id in the default suite (``h2r-eval envs`` measures 50 seeds); seeds 1-2 in ``slow``."""
+    """Seed 0 of each suite's first id in the default suite, every id and seeds 1-2 in ``slow`` (``h2r-eval envs``
+    measures 50 seeds)."""
     env = gym.make(env_id, obs_mode="state")
     expert = experts.make(env_id)
     try:

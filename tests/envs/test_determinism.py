@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from tests.conftest import h2r_ids
+from tests.conftest import h2r_ids, per_suite_params
 
 SCRIPT = r"""
 import hashlib, json, sys
@@ -46,7 +46,10 @@ def _digests(env_id: str, seeds: list[int], options: dict) -> list[str]:
 CASES = [(i, {}) for i in h2r_ids()] + [(i, {"action_mode": "delta"}) for i in h2r_ids() if "/RLBench-" in i]
 
 
-@pytest.mark.parametrize(("env_id", "options"), CASES, ids=[i + "".join(f"-{v}" for v in o.values()) for i, o in CASES])
+#: The first id of each suite (and of each action mode) in the default run; every id in ``slow``.
+@pytest.mark.parametrize(("env_id", "options"), per_suite_params(
+    CASES, [i + "".join(f"-{v}" for v in o.values()) for i, o in CASES], env_id_of=lambda c: c[0],
+    variant_of=lambda c: json.dumps(c[1])))
 def test_two_processes_same_pixels(env_id, options):
     first, second, other = _digests(env_id, [7, 7, 8], options)
     assert first == second

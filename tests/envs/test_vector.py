@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from tests.conftest import h2r_ids
+from tests.conftest import h2r_ids, one_per_suite
 
 #: Vector envs first (the parent must not draw before its workers fork), then single envs in the parent.
 SCRIPT = r"""
@@ -63,12 +63,16 @@ if __name__ == "__main__":
 """
 
 
-def test_make_vec_async_matches_single_envs(tmp_path):
-    """Every id, with the default start method (fork) and with spawn, in one process: the single envs'
-    frames are rendered once for both (the parent draws only after every vector env is closed)."""
+@pytest.mark.parametrize("which", ["one_per_suite", pytest.param("every_id", marks=pytest.mark.slow)])
+def test_make_vec_async_matches_single_envs(which, tmp_path):
+    """The first id of each suite (every id in ``slow``), with the default start method (fork) and with
+    spawn, in one process: the single envs' frames are rendered once for both (the parent draws only
+    after every vector env is closed)."""
     script = tmp_path / "vector_check.py"   # spawn re-imports the main module from a file
     script.write_text(SCRIPT)
     ids, contexts = h2r_ids(), ("default", "spawn")
+    if which == "one_per_suite":
+        ids = one_per_suite(ids)
     try:
         out = subprocess.run([sys.executable, str(script), ",".join(contexts), *ids], capture_output=True, text=True,
                              timeout=1200)
