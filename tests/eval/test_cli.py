@@ -83,7 +83,7 @@ def test_report_and_listings(tmp_path, capsys):
     assert "No runs yet" in (tmp_path / "LEADERBOARD.md").read_text()
     assert main(["encoders"]) == 0
     assert "random-vit-b16" in capsys.readouterr().out
-    assert main(["envs", "--suite", "cortexbench", "--episodes", "2", "--no-progress"]) == 0  # every suite: slow tests
+    assert main(["envs", "--suite", "cortexbench", "--episodes", "2", "--no-progress"]) == 0  # every expert: tests/envs/test_experts_slow.py
     out = capsys.readouterr().out
     assert "h2r/CortexBench-Hammer-v0" in out and "2/2 (100%)" in out and "h2r/PushT-PushT-v0" not in out
 
