@@ -25,11 +25,12 @@ def digest(obs, i):
     return h.hexdigest()
 
 def main():
-    contexts, ids = sys.argv[1].split(","), sys.argv[2:]
+    plan = json.loads(sys.argv[1])   # {start method: [ids]}
+    ids = sorted({env_id for chosen in plan.values() for env_id in chosen})
     seed, steps, found = 3, 2, {env_id: {"vector": {}} for env_id in ids}
-    for context in contexts:
+    for context, chosen in plan.items():
         kwargs = {} if context == "default" else {"context": context}
-        for env_id in ids:
+        for env_id in chosen:
             print("vector", context, env_id, file=sys.stderr, flush=True)
             vec = gym.make_vec(env_id, num_envs=2, vectorization_mode="async", vector_kwargs=kwargs, image_size=32)
             rng = np.random.default_rng(0)
@@ -65,16 +66,17 @@ if __name__ == "__main__":
 
 @pytest.mark.parametrize("which", ["one_per_suite", pytest.param("every_id", marks=pytest.mark.slow)])
 def test_make_vec_async_matches_single_envs(which, tmp_path):
-    """The first id of each suite (every id in ``slow``), with the default start method (fork) and with
-    spawn, in one process: the single envs' frames are rendered once for both (the parent draws only
-    after every vector env is closed)."""
+    """The first id of each suite with the default start method (fork) and the first id with spawn
+    (``slow``: every id with both), in one process: the single envs' frames are rendered once for both
+    (the parent draws only after every vector env is closed). Spawn re-imports everything in each
+    worker (~10 s here), and the GL state a fork carries is what differs between ids."""
     script = tmp_path / "vector_check.py"   # spawn re-imports the main module from a file
     script.write_text(SCRIPT)
-    ids, contexts = h2r_ids(), ("default", "spawn")
-    if which == "one_per_suite":
-        ids = one_per_suite(ids)
+    ids = h2r_ids()
+    plan = {"default": ids, "spawn": ids} if which == "every_id" else {"default": one_per_suite(ids), "spawn": ids[:1]}
+    ids = sorted(set(plan["default"]) | set(plan["spawn"]))
     try:
-        out = subprocess.run([sys.executable, str(script), ",".join(contexts), *ids], capture_output=True, text=True,
+        out = subprocess.run([sys.executable, str(script), json.dumps(plan)], capture_output=True, text=True,
                              timeout=1200)
     except subprocess.TimeoutExpired as e:
         started = (e.stderr or b"").decode(errors="replace").strip().splitlines()
@@ -83,8 +85,8 @@ def test_make_vec_async_matches_single_envs(which, tmp_path):
     found = json.loads(out.stdout.strip().splitlines()[-1])
     assert sorted(found) == ids
     for env_id, runs in found.items():
-        for context in contexts:
-            frames = runs["vector"][context]
+        assert sorted(runs["vector"]) == sorted(c for c, chosen in plan.items() if env_id in chosen)
+        for context, frames in runs["vector"].items():
             assert frames == runs["single"], f"{env_id}: vector-env frames ({context}) differ from single envs'"
             assert frames[0] != frames[1], f"{env_id}: the two workers got the same seed ({context})"
 

@@ -33,7 +33,7 @@ class FeatureLinear(Actor):
 
 @pytest.mark.parametrize("env_id,camera,action_dim,steps", [
     ("h2r/CortexBench-ButtonPress-v0", "corner2", 4, 12), ("h2r/PushT-PushT-v0", "top", 2, 20),
-    ("h2r/RLBench-CloseBox-v0", "front", 7, 3),  # keyframe mode: each step drives the arm for many control steps
+    ("h2r/RLBench-CloseBox-v0", "front", 7, 1),  # keyframe mode: one step drives the arm for many control steps
 ])
 def test_two_workers_give_the_episodes_of_one_process(env_id, camera, action_dim, steps):
     enc = encoders.make("random-vit-tiny", input_size=32)

@@ -116,8 +116,14 @@ def test_list_and_bad_input(capsys):
                          [["table", "il_res", "--stand-in", "random-vit-tny"], "did you mean 'random-vit-tiny'"],
                          [["table", "il_res", "--format", "pdf"], "unknown format 'pdf'"],
                          [["table", "il_res", "--select", "best"], "unknown select 'best'"]):
-        out = subprocess.run([sys.executable, "-m", "h2r_eval.cli", *args], capture_output=True, text=True)
-        assert out.returncode == 2 and needle in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr
+        try:  # in-process (a subprocess each costs ~10 s of imports here); the last one as a real process
+            rc = main(args)
+        except SystemExit as exit_:
+            rc = exit_.code
+        err = capsys.readouterr().err
+        assert rc == 2 and needle in err and len(err.strip().splitlines()) == 1, err
+    out = subprocess.run([sys.executable, "-m", "h2r_eval.cli", *args], capture_output=True, text=True)
+    assert out.returncode == 2 and needle in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr
 
 
 KILLABLE = """
@@ -142,9 +148,13 @@ def _partial_episodes(results: Path) -> int:
     return 0
 
 
-def test_a_run_killed_at_several_points_ends_with_every_episode_exactly_once(tmp_path):
-    """SIGKILL while recording demos, after one evaluation episode, then (resumed) after three: the
-    finished run has each of the 5 episodes once, the same as a run never killed."""
+@pytest.mark.parametrize("kills", [("after 1 episode",),
+                                   pytest.param(("recording demos", "after 1 episode", "after 3 episodes (resumed)"),
+                                                marks=pytest.mark.slow)], ids=["once", "three-times"])
+def test_a_run_killed_at_several_points_ends_with_every_episode_exactly_once(kills, tmp_path):
+    """SIGKILL after one evaluation episode (``slow``: while recording demos, after one evaluation
+    episode, then, resumed, after three): the finished run has each of the 5 episodes once, the same as
+    a run never killed."""
     script = tmp_path / "cell.py"
     script.write_text(textwrap.dedent(KILLABLE))
     home = tmp_path / "home"
@@ -155,7 +165,7 @@ def test_a_run_killed_at_several_points_ends_with_every_episode_exactly_once(tmp
         ("after 1 episode", lambda: 1 <= _partial_episodes(killed) < 5),
         ("after 3 episodes (resumed)", lambda: 3 <= _partial_episodes(killed) < 5),
     ]
-    for name, reached in kill_points:
+    for name, reached in [(name, reached) for name, reached in kill_points if name in kills]:
         proc = subprocess.Popen([sys.executable, str(script), str(killed)], env=env, cwd=ROOT)
         deadline = time.time() + 300
         while time.time() < deadline and proc.poll() is None and not reached():
