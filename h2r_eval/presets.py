@@ -42,12 +42,42 @@ class Preset:
     """Policy settings by policy name, or ``*`` for every policy with that field (``{"dp": {"epochs": 200}}``)."""
     cameras: tuple[str, ...] | None = None
     """Cameras the policy sees when ``--cameras`` is not given (``None``: the task's default cameras)."""
+    pinned: Mapping[str, Any] = field(default_factory=dict)
+    """Fields set for one run (``--preset-option``, :meth:`with_fields`): they win over every task's overrides."""
 
     def as_dict(self) -> dict:
         out = asdict(self)
-        if out["cameras"] is None:  # left out, so that run ids of presets without it stay what they were
-            del out["cameras"]
+        for key in ("cameras", "pinned"):  # left out when unset, so that run ids stay what they were
+            if not out[key]:
+                del out[key]
         return out
+
+    @property
+    def base_name(self) -> str:
+        """The named preset this one derives from (``quick`` for ``quick+n_demos=100``)."""
+        return self.name.split("+")[0]
+
+    def with_fields(self, **values: Any) -> Preset:
+        """This preset with ``values`` pinned: they win over each task's own overrides (``n_demos=100``
+        gives every task 100 demos), and the name records them (``quick+n_demos=100``), so that a table
+        or leaderboard keyed on ``quick`` never mixes such a run in.
+
+        Raises:
+            ConfigError: a field that cannot be pinned, or a value that is not a positive integer.
+        """
+        if not values:
+            return self
+        for key, value in values.items():
+            if key not in PINNABLE:
+                raise UnknownNameError("preset option", key, PINNABLE)
+            nullable = key in ("encoder_input_size", "max_episode_steps")
+            if not ((isinstance(value, int) and not isinstance(value, bool) and value > 0)
+                    or (value is None and nullable)):
+                raise ConfigError(f"preset option {key} must be a positive integer{' or null' if nullable else ''}, "
+                                  f"got {value!r}")
+        pinned = {**self.pinned, **values}
+        name = self.base_name + "".join(f"+{k}={v}" for k, v in sorted(pinned.items()))
+        return replace(self, name=name, pinned=pinned, **values)
 
     def for_task(self, spec) -> Preset:
         """This preset with the task's overrides for it applied (``training`` entries merged per policy).
@@ -55,19 +85,23 @@ class Preset:
         Raises:
             ConfigError: an override names a field presets do not have.
         """
-        overrides = dict(spec.preset_overrides.get(self.name, {}))
+        overrides = dict(spec.preset_overrides.get(self.base_name, {}))
         unknown = sorted(set(overrides) - ({f.name for f in fields(self)} - {"name"}))
         if unknown:
             raise ConfigError(f"{spec.env_id}: preset overrides {unknown} are not preset fields")
         training = {k: dict(v) for k, v in self.training.items()}
         for policy, options in overrides.pop("training", {}).items():
             training[policy] = {**training.get(policy, {}), **options}
-        return replace(self, training=training, **overrides)
+        return replace(self, training=training, **{**overrides, **self.pinned})
 
     def policy_layers(self, policy: str) -> list[tuple[Mapping[str, Any], bool]]:
         """The ``(options, strict)`` layers a policy's config takes from this preset."""
         return [(self.training.get(EVERY_POLICY, {}), False), (self.training.get(policy, {}), True)]
 
+
+#: The fields ``--preset-option`` may set (policy settings go through ``--option``, cameras and seeds
+#: through their own flags).
+PINNABLE = ("n_demos", "n_eval_episodes", "image_size", "encoder_input_size", "max_episode_steps", "n_envs")
 
 PRESETS: dict[str, Preset] = {
     # CortexBench's protocol (the policies' defaults are CortexBench's BC: 100 epochs, batch 256):

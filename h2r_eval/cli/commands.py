@@ -68,12 +68,18 @@ def _executor(args):
     return lambda request: execute(request, **options)
 
 
+def chosen_preset(args):
+    """``--preset`` with its ``--preset-option`` fields pinned."""
+    from h2r_eval.presets import get_preset
+
+    return get_preset(args.preset).with_fields(**dict(getattr(args, "preset_option", [])))
+
+
 def cmd_run(args) -> int:
     from h2r_eval.pipeline import RunRequest
-    from h2r_eval.presets import get_preset
     from h2r_eval.report import comparison_table, markdown_table, write_leaderboard
 
-    preset = get_preset(args.preset)
+    preset = chosen_preset(args)
     execute = _executor(args)
     env_options = _env_options(args)
     requests = [
@@ -113,10 +119,9 @@ def cmd_validate(args) -> int:
     import shlex
 
     from h2r_base.storage import atomic_write_text
-    from h2r_eval.presets import get_preset
     from h2r_eval.validate import ENCODERS, validate, validity_markdown
 
-    result = validate(args.suite, preset=get_preset(args.preset), policy=args.policy, tasks=_split_tasks(args.tasks),
+    result = validate(args.suite, preset=chosen_preset(args), policy=args.policy, tasks=_split_tasks(args.tasks),
                       encoders=tuple(args.encoders or ENCODERS), results_dir=args.results,
                       policy_options=dict(args.option), env_options=_env_options(args), progress=not args.no_progress,
                       workers=workers(args))
@@ -124,6 +129,7 @@ def cmd_validate(args) -> int:
     command += ["--tasks", *args.tasks] if args.tasks else []
     command += ["--encoders", ",".join(args.encoders)] if args.encoders else []
     command += ["--demo-density", args.demo_density] if args.demo_density else []
+    command += [a for k, v in args.preset_option for a in ("--preset-option", f"{k}={json.dumps(v)}")]
     command += [a for k, v in args.option for a in ("--option", f"{k}={json.dumps(v)}")]
     text = validity_markdown(result, " ".join(map(shlex.quote, command)))
     print()
@@ -154,9 +160,8 @@ def cmd_demos(args) -> int:
         return cmd_import(args)
     from h2r_envs.specs import suite_specs
     from h2r_eval.data import DemoStore
-    from h2r_eval.presets import get_preset
 
-    preset = get_preset(args.preset)
+    preset = chosen_preset(args)
     specs = suite_specs(args.suite, _split_tasks(args.tasks))
     if args.demos_command == "export":
         for spec in specs:

@@ -1,0 +1,57 @@
+"""``--preset-option``: preset fields pinned for one run, over each task's own overrides, in the run's name."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import h2r_envs
+from h2r_base.errors import ConfigError, UnknownNameError
+from h2r_eval.cli import main
+from h2r_eval.presets import PRESETS
+
+LIFT = "h2r/Robomimic-Lift-v0"
+
+
+def test_pinned_fields_win_over_the_tasks_overrides_and_name_the_preset():
+    quick, lift = PRESETS["quick"], h2r_envs.get_spec(LIFT)
+    assert quick.for_task(lift).n_demos == 50 and quick.for_task(lift).n_eval_episodes == 25  # Robomimic's own
+    pinned = quick.with_fields(n_demos=20, max_episode_steps=None)
+    assert pinned.name == "quick+max_episode_steps=None+n_demos=20"
+    task = pinned.for_task(lift)
+    assert task.n_demos == 20 and task.n_eval_episodes == 25 and task.image_size == 84 and task.max_episode_steps is None
+    assert task.policy_layers("bc") == quick.for_task(lift).policy_layers("bc"), "training settings untouched"
+    assert pinned.with_fields(n_demos=30).name == "quick+max_episode_steps=None+n_demos=30"
+    assert "pinned" not in quick.as_dict() and quick.with_fields() is quick, "plain presets keep their run ids"
+    assert pinned.as_dict()["pinned"] == {"n_demos": 20, "max_episode_steps": None}
+
+
+@pytest.mark.parametrize("fields,error,needle", [
+    ({"n_demo": 3}, UnknownNameError, "did you mean 'n_demos'"),
+    ({"training": {}}, UnknownNameError, "unknown preset option 'training'"),
+    ({"n_demos": 0}, ConfigError, "positive integer, got 0"),
+    ({"n_eval_episodes": 2.5}, ConfigError, "positive integer, got 2.5"),
+    ({"n_envs": None}, ConfigError, "positive integer, got None"),
+    ({"image_size": True}, ConfigError, "positive integer, got True"),
+])
+def test_bad_preset_options_are_refused(fields, error, needle):
+    with pytest.raises(error, match=needle):
+        PRESETS["quick"].with_fields(**fields)
+
+
+def test_a_run_with_preset_options_records_them(tmp_path, capsys):
+    results = tmp_path / "results"
+    assert main(["--encoder", "oracle-state", "--suite", "cortexbench", "--tasks", "ButtonPress", "--preset", "smoke",
+                 "--preset-option", "n_eval_episodes=3", "--preset-option", "n_demos=1", "--results", str(results),
+                 "--no-progress"]) == 0
+    assert "| oracle-state | bc | smoke+n_demos=1+n_eval_episodes=3 |" in capsys.readouterr().out
+    (path,) = (results / "runs").glob("*.json")
+    assert path.name.startswith("oracle-state-cortexbench-bc-smoke+n_demos=1+n_eval_episodes=3-")
+    data = json.loads(path.read_text())
+    settings = data["config"]["preset_settings"]["h2r/CortexBench-ButtonPress-v0"]
+    assert settings["pinned"] == {"n_eval_episodes": 3, "n_demos": 1} and settings["n_eval_episodes"] == 3
+    cell = data["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]
+    assert len(cell["episodes"]) == 3 and cell["demos_used"] == 1
+    assert main(["--encoder", "oracle-state", "--suite", "cortexbench", "--preset-option", "n_demos=-2"]) == 2
+    assert capsys.readouterr().err.strip() == "h2r-eval: error: preset option n_demos must be a positive integer, got -2"
