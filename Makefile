@@ -35,11 +35,14 @@ demo: setup
 	$(BIN)/h2r-eval pretrain --preset sim-mae-tiny
 	$(BIN)/h2r-eval --encoder sim-mae-tiny,random-vit-tiny --suite cortexbench --policy bc --preset quick
 
+# Two pytest-xdist workers (TEST_WORKERS=0: serially); tests/conftest.py gives each one torch thread.
+TEST_WORKERS ?= 2
+
 test: setup browser
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS)
 
 test-all: setup browser
-	$(BIN)/python -m pytest -q -m "slow or not slow"
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) -m "slow or not slow"
 
 bench: setup
 	cd bench && ../$(BIN)/python render.py && ../$(BIN)/python overhead.py && ../$(BIN)/python features.py \

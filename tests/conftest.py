@@ -17,7 +17,17 @@ import torch  # noqa: E402
 
 import h2r_envs  # noqa: E402,F401  (registers the ids)
 
-torch.set_num_threads(2)
+#: `make test` runs the suite in 2 pytest-xdist workers on this 2-core machine (one core each: most
+#: tests are single-threaded Python, imports and software rendering); torch gets one thread per worker,
+#: since two processes of two OpenMP threads on two cores slow each other 3-5x. Serially, two threads.
+TORCH_THREADS = 1 if os.environ.get("PYTEST_XDIST_WORKER") else 2
+torch.set_num_threads(TORCH_THREADS)
+
+
+@pytest.fixture(autouse=True)
+def _torch_threads():
+    """Every test starts with the suite's thread count (an in-process CLI call sets it to the cores)."""
+    torch.set_num_threads(TORCH_THREADS)
 
 
 def h2r_ids() -> list[str]:

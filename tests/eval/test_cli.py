@@ -38,12 +38,24 @@ def _run(*args, env=None):
         (["--encoder", "random-vit-tiny", "--suite", "rlbench", "--env-option", "action_mode=joint"], "valid: delta, keyframe"),
     ],
 )
-def test_bad_input_is_one_line_and_exit_2(args, needle):
-    out = _run(*args)
-    assert out.returncode == 2
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in out.stderr
-    assert out.stdout == ""
+def test_bad_input_is_one_line_and_exit_2(args, needle, capsys):
+    """In-process (a process each costs ~10 s of imports here); the next test runs one as a process."""
+    try:
+        rc = main(args)
+    except SystemExit as exit_:  # argparse's errors
+        rc = exit_.code
+    out = capsys.readouterr()
+    assert rc == 2
+    lines = out.err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in out.err
+    assert out.out == ""
+
+
+def test_bad_input_in_a_real_process_is_one_line_and_exit_2():
+    out = _run("--encoder", "random-vit-tny", "--suite", "cortexbench")
+    assert out.returncode == 2 and out.stdout == "" and "Traceback" not in out.stderr
+    (line,) = out.stderr.strip().splitlines()
+    assert line.startswith("h2r-eval: error: unknown encoder 'random-vit-tny'; did you mean 'random-vit-tiny'?")
 
 
 def test_smoke_run_end_to_end_and_cached_rerun(tmp_path, capsys):
