@@ -55,3 +55,13 @@ def test_a_run_with_preset_options_records_them(tmp_path, capsys):
     assert len(cell["episodes"]) == 3 and cell["demos_used"] == 1
     assert main(["--encoder", "oracle-state", "--suite", "cortexbench", "--preset-option", "n_demos=-2"]) == 2
     assert capsys.readouterr().err.strip() == "h2r-eval: error: preset option n_demos must be a positive integer, got -2"
+
+
+@pytest.mark.parametrize("command", [["validate", "--suite", "pusht"], ["demos", "record", "--suite", "pusht"],
+                                     ["run", "--encoder", "oracle-state", "--suite", "pusht"]])
+def test_every_command_with_a_preset_takes_preset_options(command):
+    from h2r_eval.cli import build_parser
+    from h2r_eval.cli.commands import chosen_preset
+
+    args = build_parser().parse_args([*command, "--preset", "smoke", "--preset-option", "n_demos=3"])
+    assert chosen_preset(args).name == "smoke+n_demos=3" and chosen_preset(args).n_demos == 3
