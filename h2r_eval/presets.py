@@ -47,8 +47,8 @@ class Preset:
 
     def as_dict(self) -> dict:
         out = asdict(self)
-        for key in ("cameras", "pinned"):  # left out when unset, so that run ids stay what they were
-            if not out[key]:
+        for key, unset in (("cameras", None), ("pinned", {})):  # left out when unset: run ids stay what they were
+            if out[key] == unset:
                 del out[key]
         return out
 
@@ -63,7 +63,8 @@ class Preset:
         or leaderboard keyed on ``quick`` never mixes such a run in.
 
         Raises:
-            ConfigError: a field that cannot be pinned, or a value that is not a positive integer.
+            UnknownNameError: a field that cannot be pinned (with the closest that can).
+            ConfigError: a value that is not a positive integer (or null, where the field allows it).
         """
         if not values:
             return self
