@@ -35,6 +35,18 @@ def h2r_ids() -> list[str]:
     return sorted(i for i in gym.registry if i.startswith("h2r/"))
 
 
+def cli_in_process(args: list[str], capsys):
+    """``h2r-eval ARGS`` in this process (a subprocess costs ~10 s of imports here): its exit code, with
+    argparse's ``SystemExit`` turned into one, and what it printed (``capsys.readouterr()``)."""
+    from h2r_eval.cli import main
+
+    try:
+        rc = main(args)
+    except SystemExit as exit_:
+        rc = exit_.code
+    return rc, capsys.readouterr()
+
+
 def one_per_suite(ids: list[str]) -> list[str]:
     """The first id of each suite among ``ids``, in order."""
     return [p.values[0] for p in per_suite_params(ids) if not p.marks]

@@ -10,6 +10,7 @@ import sys
 import pytest
 
 from h2r_eval.cli import main
+from tests.conftest import cli_in_process
 
 
 def _run(*args, env=None):
@@ -39,12 +40,8 @@ def _run(*args, env=None):
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(args, needle, capsys):
-    """In-process (a process each costs ~10 s of imports here); the next test runs one as a process."""
-    try:
-        rc = main(args)
-    except SystemExit as exit_:  # argparse's errors
-        rc = exit_.code
-    out = capsys.readouterr()
+    """In-process; the next test runs one as a process."""
+    rc, out = cli_in_process(args, capsys)
     assert rc == 2
     lines = out.err.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in out.err

@@ -21,6 +21,7 @@ from h2r_eval.cli import main
 from h2r_eval.tables import get_table_spec, table_specs
 from h2r_eval.tables.build import build_table
 from h2r_eval.tables.render import render
+from tests.conftest import cli_in_process
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -116,12 +117,8 @@ def test_list_and_bad_input(capsys):
                          [["table", "il_res", "--stand-in", "random-vit-tny"], "did you mean 'random-vit-tiny'"],
                          [["table", "il_res", "--format", "pdf"], "unknown format 'pdf'"],
                          [["table", "il_res", "--select", "best"], "unknown select 'best'"]):
-        try:  # in-process (a subprocess each costs ~10 s of imports here); the last one as a real process
-            rc = main(args)
-        except SystemExit as exit_:
-            rc = exit_.code
-        err = capsys.readouterr().err
-        assert rc == 2 and needle in err and len(err.strip().splitlines()) == 1, err
+        rc, out = cli_in_process(args, capsys)  # in-process; the last one again as a real process below
+        assert rc == 2 and needle in out.err and len(out.err.strip().splitlines()) == 1, out.err
     out = subprocess.run([sys.executable, "-m", "h2r_eval.cli", *args], capture_output=True, text=True)
     assert out.returncode == 2 and needle in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr
 
@@ -165,7 +162,7 @@ def test_a_run_killed_at_several_points_ends_with_every_episode_exactly_once(kil
         ("after 1 episode", lambda: 1 <= _partial_episodes(killed) < 5),
         ("after 3 episodes (resumed)", lambda: 3 <= _partial_episodes(killed) < 5),
     ]
-    for name, reached in [(name, reached) for name, reached in kill_points if name in kills]:
+    for name, reached in [point for point in kill_points if point[0] in kills]:
         proc = subprocess.Popen([sys.executable, str(script), str(killed)], env=env, cwd=ROOT)
         deadline = time.time() + 300
         while time.time() < deadline and proc.poll() is None and not reached():
