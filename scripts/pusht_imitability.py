@@ -15,16 +15,21 @@ learns it:
 * otherwise: record ``--demos`` episodes (seeds 0..), optionally with ``--noise`` on the executed
   action (clean labels), fit a 3x256 MLP (MSE, Adam 1e-3, batch 256, ``--steps``) on the state
   (angle as sin / cos) to the law's targets (``--relative``: target minus agent position), and
-  roll it out on evaluation seeds 100000..
+  roll it out on evaluation seeds 100000..;
+* ``--soft T``: the contact choice as a softmax at temperature ``T`` over the contacts' scores, the
+  target their weighted mean (0, the default: the argmax) -- a law continuous in the state.
+
+``TORCH_THREADS`` (default 2) caps the MLP's threads.
 
     python scripts/pusht_imitability.py --expert-only [--noise 10]
-    python scripts/pusht_imitability.py --demos 200 --steps 15000 --relative [--min-push 12 --min-close 10]
+    python scripts/pusht_imitability.py --demos 200 --steps 15000 --relative [--min-push 12 --min-close 10] [--soft 2]
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 import warnings
@@ -44,8 +49,8 @@ NAV_STEP, PUSH_GAIN, PUSH_MAX, CONE = 40.0, 0.5, 25.0, 0.6
 class FeedbackLaw:
     """The agent's next target (workspace px) as a function of agent position and block pose only."""
 
-    def __init__(self, min_push: float = 3.0, min_close: float = 0.0, one_way: bool = False):
-        self.min_push, self.min_close, self.one_way = min_push, min_close, one_way
+    def __init__(self, min_push: float = 3.0, min_close: float = 0.0, one_way: bool = False, soft: float = 0.0):
+        self.min_push, self.min_close, self.one_way, self.soft = min_push, min_close, one_way, soft
 
     @staticmethod
     def _blocked(a: np.ndarray, b: np.ndarray, block: np.ndarray, margin: float = 18.0) -> bool:
@@ -67,11 +72,24 @@ class FeedbackLaw:
         return abs(da) * R_ROUND + abs(np.linalg.norm(ra) - R_ROUND) + abs(np.linalg.norm(rf) - R_ROUND), (a0, da)
 
     def __call__(self, agent: np.ndarray, block: np.ndarray) -> np.ndarray:
+        cands = self._candidates(agent, block)
+        if not cands:
+            return agent.copy()
+        if self.soft <= 0:
+            return self._target(agent, block, max(cands, key=lambda c: c[0]))
+        scores = np.array([c[0] for c in cands])
+        w = np.exp((scores - scores.max()) / self.soft)
+        w /= w.sum()
+        keep = w > 1e-3
+        targets = np.array([self._target(agent, block, c) for c, k in zip(cands, keep) if k])
+        return (w[keep, None] * targets).sum(0) / w[keep].sum()
+
+    def _candidates(self, agent: np.ndarray, block: np.ndarray) -> list:
         p, rot = block[:2], _rot(block[2])
         com = p + rot @ COM
         e = GOAL[:2] + _rot(GOAL[2]) @ COM - com
         dth = _wrap(GOAL[2] - block[2])
-        best = None
+        cands = []
         for cb, nb in EDGES:
             c, n = p + rot @ cb, rot @ nb
             r = c - com
@@ -89,11 +107,12 @@ class FeedbackLaw:
             in_lane = w < LANE and -8.0 <= u <= FAR + 5.0
             length = u if in_lane else self._route(agent, far, com, block)[0] + FAR
             score = align * min(speed, V_CAP) - K_PATH * max(length, 0.0)
-            if best is None or score > best[0]:
-                best = (score, n, d, s, speed, u, in_lane, far)
-        if best is None:
-            return agent.copy()
-        _, n, d, s, speed, u, in_lane, far = best
+            cands.append((score, n, d, s, speed, u, in_lane, far))
+        return cands
+
+    def _target(self, agent: np.ndarray, block: np.ndarray, cand) -> np.ndarray:
+        com = block[:2] + _rot(block[2]) @ COM
+        _, n, d, s, speed, u, in_lane, far = cand
         if in_lane:
             if u > 3.0:
                 return agent - n * max(min(u, NAV_STEP), self.min_close) - ((agent - s) - u * n)
@@ -147,6 +166,8 @@ def main() -> None:
     ap.add_argument("--min-push", type=float, default=3.0)
     ap.add_argument("--min-close", type=float, default=0.0)
     ap.add_argument("--one-way", action="store_true", help="always go round the block anticlockwise")
+    ap.add_argument("--soft", type=float, default=0.0,
+                    help="softmax temperature over the contacts' scores (0: argmax); the target is their weighted mean")
     ap.add_argument("--episodes", type=int, default=25, help="evaluation seeds 100000..")
     args = ap.parse_args()
     warnings.simplefilter("ignore")
@@ -155,10 +176,10 @@ def main() -> None:
 
     import h2r_envs  # noqa: F401  (registers the ids)
 
-    torch.set_num_threads(2)
+    torch.set_num_threads(int(os.environ.get("TORCH_THREADS", "2")))
     torch.manual_seed(0)
     env = gym.make("h2r/PushT-PushT-v0", obs_mode="state")
-    law = FeedbackLaw(args.min_push, args.min_close, args.one_way)
+    law = FeedbackLaw(args.min_push, args.min_close, args.one_way, args.soft)
     rng = np.random.default_rng(0)
     eval_seeds = range(100_000, 100_000 + args.episodes)
     if args.expert_only:
