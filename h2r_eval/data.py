@@ -208,11 +208,14 @@ class DemoStore:
         max_episode_steps: int | None = None,
         progress: bool = True,
         workers: int = 1,
+        action_noise: float = 0.0,
     ) -> tuple[DemoSet, int]:
         """Record (or reuse) expert demos for ``seeds``.
 
         ``env_options`` (env constructor options beyond cameras, size and lighting, such as an action
-        mode) are part of the entry's key. ``workers > 1`` records the missing episodes in that many
+        mode) are part of the entry's key, and so is ``action_noise`` when it is not 0 (noise on the
+        executed actions, the expert's actions kept as labels: see
+        :func:`h2r_envs.experts.run_expert`). ``workers > 1`` records the missing episodes in that many
         spawned processes (each with its own env and GL context); the files are the same.
 
         Returns:
@@ -224,6 +227,8 @@ class DemoStore:
 
         expert = experts.make(env_id)
         extra = {"env_options": dict(env_options)} if env_options else {}
+        if action_noise:
+            extra["action_noise"] = float(action_noise)
         demo_set = self.open(self.meta(env_id, tuple(cameras), image_size, lighting,
                                        f"{type(expert).__name__}/{expert.version}", **extra), list(seeds))
         missing = [s for s in seeds if str(s) not in demo_set.index and not demo_set.adopt_unindexed(s)]
@@ -235,12 +240,13 @@ class DemoStore:
             bar = progress_bar(total=len(missing), desc=f"demos {env_id}", unit="ep", enabled=progress)
             try:
                 if workers > 1 and len(missing) > 1:
-                    expert_steps = _record_in_workers(demo_set, env_id, kwargs, missing, min(workers, len(missing)), bar)
+                    expert_steps = _record_in_workers(demo_set, env_id, kwargs, missing, min(workers, len(missing)), bar,
+                                                      action_noise)
                 else:
                     env = gym.make(env_id, **kwargs)
                     try:
                         for seed in missing:
-                            episode = record_episode(env, expert, seed)
+                            episode = record_episode(env, expert, seed, action_noise=action_noise)
                             expert_steps += len(episode)
                             demo_set.write(seed, episode)
                             bar.update(1)
@@ -265,15 +271,15 @@ def _start_recorder(env_id: str, kwargs: dict[str, Any]) -> None:
     _RECORDER.update(env=gym.make(env_id, **kwargs), expert=experts.make(env_id))
 
 
-def _record_to(seed: int, path: str) -> tuple[int, str, int, bool]:
+def _record_to(seed: int, path: str, action_noise: float) -> tuple[int, str, int, bool]:
     """In a worker: record seed ``seed`` into the file ``path``; returns what the index keeps."""
-    episode = record_episode(_RECORDER["env"], _RECORDER["expert"], seed)
+    episode = record_episode(_RECORDER["env"], _RECORDER["expert"], seed, action_noise=action_noise)
     atomic_save_npz(Path(path), episode.arrays())
     return seed, file_sha256(Path(path)), len(episode), episode.succeeded
 
 
 def _record_in_workers(demo_set: DemoSet, env_id: str, kwargs: dict[str, Any], seeds: list[int], workers: int,
-                       bar) -> int:
+                       bar, action_noise: float = 0.0) -> int:
     """Record ``seeds`` in ``workers`` spawned processes; this process indexes each file as it lands."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -281,7 +287,7 @@ def _record_in_workers(demo_set: DemoSet, env_id: str, kwargs: dict[str, Any], s
     steps = 0
     with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_start_recorder,
                              initargs=(env_id, kwargs)) as pool:
-        jobs = [pool.submit(_record_to, seed, str(demo_set.episode_path(seed))) for seed in seeds]
+        jobs = [pool.submit(_record_to, seed, str(demo_set.episode_path(seed)), action_noise) for seed in seeds]
         for job in as_completed(jobs):
             seed, sha, length, success = job.result()
             demo_set.add_to_index(seed, sha, length, success)
@@ -290,16 +296,17 @@ def _record_in_workers(demo_set: DemoSet, env_id: str, kwargs: dict[str, Any], s
     return steps
 
 
-def record_episode(env, expert, seed: int) -> Episode:
+def record_episode(env, expert, seed: int, *, action_noise: float = 0.0) -> Episode:
     """One expert episode from ``reset(seed=seed)`` (see :func:`h2r_envs.experts.run_expert`).
 
-    Each step's observation (before the action), the privileged state and the outcome are kept.
+    Each step's observation (before the action), the privileged state, the expert's action and the
+    outcome are kept.
     """
     cams = env.unwrapped.cameras
     frames: dict[str, list[np.ndarray]] = {c: [] for c in cams}
     agent_pos, states, actions, rewards, success, subgoals, warnings = [], [], [], [], [], [], []
     names = env.unwrapped.task_spec.subgoals
-    for step in run_expert(env, expert, seed):
+    for step in run_expert(env, expert, seed, action_noise=action_noise):
         for c in cams:
             frames[c].append(step.obs["pixels"][c])
         agent_pos.append(step.obs["agent_pos"])

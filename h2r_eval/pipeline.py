@@ -233,7 +233,8 @@ class Run:
         if source is None:
             demos, expert_steps = r.demo_store.record(
                 plan.spec.env_id, plan.demo_seeds, cameras=plan.cameras, image_size=plan.preset.image_size,
-                lighting=r.demo_lighting, env_options=r.env_options, progress=r.progress, workers=r.workers)
+                lighting=r.demo_lighting, env_options=r.env_options, progress=r.progress, workers=r.workers,
+                action_noise=plan.preset.demo_action_noise)
         else:
             from h2r_eval.importers import importer
 

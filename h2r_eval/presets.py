@@ -42,12 +42,17 @@ class Preset:
     """Policy settings by policy name, or ``*`` for every policy with that field (``{"dp": {"epochs": 200}}``)."""
     cameras: tuple[str, ...] | None = None
     """Cameras the policy sees when ``--cameras`` is not given (``None``: the task's default cameras)."""
+    demo_action_noise: float = 0.0
+    """Standard deviation of Gaussian noise on the actions the expert's demos execute, in the action's
+    ``[-1, 1]`` units; the demos keep the expert's own actions as labels, so they show it correcting
+    states off its path (0: the plain expert)."""
     pinned: Mapping[str, Any] = field(default_factory=dict)
     """Fields set for one run (``--preset-option``, :meth:`with_fields`): they win over every task's overrides."""
 
     def as_dict(self) -> dict:
         out = asdict(self)
-        for key, unset in (("cameras", None), ("pinned", {})):  # left out when unset: run ids stay what they were
+        for key, unset in (("cameras", None), ("pinned", {}), ("demo_action_noise", 0.0)):  # left out when
+            # unset: run ids stay what they were
             if out[key] == unset:
                 del out[key]
         return out
@@ -64,18 +69,24 @@ class Preset:
 
         Raises:
             UnknownNameError: a field that cannot be pinned (with the closest that can).
-            ConfigError: a value that is not a positive integer (or null, where the field allows it).
+            ConfigError: a value that is not a positive integer (or null, where the field allows it;
+                ``demo_action_noise``: a number >= 0).
         """
         if not values:
             return self
         for key, value in values.items():
             if key not in PINNABLE:
                 raise UnknownNameError("preset option", key, PINNABLE)
+            if key == "demo_action_noise":
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < float("inf"):
+                    raise ConfigError(f"preset option {key} must be a number >= 0, got {value!r}")
+                continue
             nullable = key in ("encoder_input_size", "max_episode_steps")
             if not ((isinstance(value, int) and not isinstance(value, bool) and value > 0)
                     or (value is None and nullable)):
                 raise ConfigError(f"preset option {key} must be a positive integer{' or null' if nullable else ''}, "
                                   f"got {value!r}")
+        values = {k: float(v) if k == "demo_action_noise" else v for k, v in values.items()}
         pinned = {**self.pinned, **values}
         name = self.base_name + "".join(f"+{k}={v}" for k, v in sorted(pinned.items()))
         return replace(self, name=name, pinned=pinned, **values)
@@ -102,7 +113,8 @@ class Preset:
 
 #: The fields ``--preset-option`` may set (policy settings go through ``--option``, cameras and seeds
 #: through their own flags).
-PINNABLE = ("n_demos", "n_eval_episodes", "image_size", "encoder_input_size", "max_episode_steps", "n_envs")
+PINNABLE = ("n_demos", "n_eval_episodes", "image_size", "encoder_input_size", "max_episode_steps", "n_envs",
+            "demo_action_noise")
 
 PRESETS: dict[str, Preset] = {
     # CortexBench's protocol (the policies' defaults are CortexBench's BC: 100 epochs, batch 256):

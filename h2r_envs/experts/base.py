@@ -47,25 +47,41 @@ class ExpertStep:
     state: np.ndarray
     """The privileged state at that observation, float32 ``(d,)``."""
     action: np.ndarray
-    """The expert's action, float32 ``(a,)``."""
+    """The expert's action, float32 ``(a,)`` (the label, also when noise was added to what ran)."""
     reward: float
     """The reward of the step."""
     info: dict[str, Any]
     """The ``info`` after the action."""
 
 
-def run_expert(env: gym.Env, expert: Expert, seed: int) -> Iterator[ExpertStep]:
+#: The second word of the seed of :func:`run_expert`'s action noise (the first is the episode's seed).
+NOISE_STREAM = 0x4E015E
+
+
+def run_expert(env: gym.Env, expert: Expert, seed: int, *, action_noise: float = 0.0) -> Iterator[ExpertStep]:
     """Run ``expert`` on ``env`` from ``reset(seed=seed)`` until success, termination or truncation.
 
     The expert acts only through ``env.step``. Yields one :class:`ExpertStep` per step.
+
+    Args:
+        action_noise: Standard deviation of Gaussian noise added to every dimension of the action
+            the env executes (then clipped to ``[-1, 1]``), drawn from a generator seeded by ``seed``;
+            each step still records the expert's own action. Demos recorded so visit states off the
+            expert's path, labelled with how the expert corrects them (DART, Laskey et al. 2017).
     """
+    if action_noise < 0:
+        raise ValueError(f"action_noise must be >= 0, got {action_noise}")
+    rng = np.random.default_rng([seed, NOISE_STREAM]) if action_noise > 0 else None
     obs, info = env.reset(seed=seed)
     expert.reset(env)
     base = env.unwrapped
     while True:
         state = base.privileged_state()
         action = np.asarray(expert(obs, info), np.float32)
-        next_obs, reward, terminated, truncated, info = env.step(action)
+        executed = action
+        if rng is not None:
+            executed = np.clip(action + rng.normal(0.0, action_noise, action.shape), -1.0, 1.0).astype(np.float32)
+        next_obs, reward, terminated, truncated, info = env.step(executed)
         yield ExpertStep(obs, state, action, float(reward), info)
         obs = next_obs
         if info["is_success"] or terminated or truncated:

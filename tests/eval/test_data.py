@@ -115,3 +115,42 @@ def test_a_truncated_or_changed_demo_episode_is_one_line_exit_2(tmp_path, monkey
     # unreadable without an index entry to compare with (a file a kill left behind, say)
     with pytest.raises(DemoFileError, match="is not readable .*delete it and rerun"):
         Episode.from_file(episode)
+
+
+class _Executed(gym.Wrapper):
+    """Keeps the actions the env was stepped with."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        self.executed = []
+
+    def step(self, action):
+        self.executed.append(np.array(action))
+        return self.env.step(action)
+
+
+def test_noisy_demos_run_perturbed_actions_and_keep_the_experts_labels(store):
+    """``action_noise``: the env runs label + seeded Gaussian noise (clipped), the episode keeps the labels."""
+    from h2r_envs.experts.base import NOISE_STREAM
+
+    env = _Executed(gym.make(ENV, cameras=("corner2",), image_size=40))
+    noisy = record_episode(env, experts.make(ENV), 1, action_noise=0.2)
+    executed, env.executed = np.stack(env.executed), []
+    again = record_episode(env, experts.make(ENV), 1, action_noise=0.2)
+    clean = record_episode(env, experts.make(ENV), 1)
+    env.close()
+    noise = np.random.default_rng([1, NOISE_STREAM]).normal(0.0, 0.2, executed.shape)
+    np.testing.assert_allclose(executed, np.clip(noisy.actions + noise, -1, 1), atol=1e-6)
+    assert np.abs(executed - noisy.actions).mean() > 0.05  # the env ran other actions than the labels
+    for key, value in noisy.arrays().items():  # seeded: the same episode twice
+        np.testing.assert_array_equal(again.arrays()[key], value, err_msg=key)
+    n = min(len(noisy), len(clean))
+    assert not np.allclose(noisy.state[:n], clean.state[:n])  # it visited other states
+
+    with pytest.raises(ValueError, match="action_noise must be >= 0"):
+        next(iter(experts.run_expert(env, experts.make(ENV), 0, action_noise=-0.1)))
+
+    plain, _ = store.record(ENV, [0], cameras=("corner2",), image_size=40, progress=False)
+    perturbed, _ = store.record(ENV, [0], cameras=("corner2",), image_size=40, progress=False, action_noise=0.2)
+    assert "action_noise" not in plain.meta and perturbed.meta["action_noise"] == 0.2  # plain keys unchanged
+    assert perturbed.directory != plain.directory and perturbed.fingerprint != plain.fingerprint

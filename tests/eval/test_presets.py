@@ -34,6 +34,8 @@ def test_pinned_fields_win_over_the_tasks_overrides_and_name_the_preset():
     ({"n_eval_episodes": 2.5}, ConfigError, "positive integer, got 2.5"),
     ({"n_envs": None}, ConfigError, "positive integer, got None"),
     ({"image_size": True}, ConfigError, "positive integer, got True"),
+    ({"demo_action_noise": -0.1}, ConfigError, "demo_action_noise must be a number >= 0, got -0.1"),
+    ({"demo_action_noise": "0.1"}, ConfigError, "demo_action_noise must be a number >= 0, got '0.1'"),
 ])
 def test_bad_preset_options_are_refused(fields, error, needle):
     with pytest.raises(error, match=needle):
@@ -65,3 +67,15 @@ def test_every_command_with_a_preset_takes_preset_options(command):
 
     args = build_parser().parse_args([*command, "--preset", "smoke", "--preset-option", "n_demos=3"])
     assert chosen_preset(args).name == "smoke+n_demos=3" and chosen_preset(args).n_demos == 3
+
+
+def test_square_demos_are_noisy_at_quick_and_the_noise_can_be_pinned():
+    """Square's `quick` demos carry action noise (the other tasks' do not); it is recorded only when set."""
+    quick, square = PRESETS["quick"], h2r_envs.get_spec("h2r/Robomimic-Square-v0")
+    assert quick.for_task(square).demo_action_noise == 0.1
+    assert quick.for_task(h2r_envs.get_spec(LIFT)).demo_action_noise == 0.0
+    assert PRESETS["paper"].for_task(square).demo_action_noise == 0.0
+    assert quick.for_task(square).as_dict()["demo_action_noise"] == 0.1
+    assert "demo_action_noise" not in quick.for_task(h2r_envs.get_spec(LIFT)).as_dict(), "unset: run ids unchanged"
+    off = quick.with_fields(demo_action_noise=0)
+    assert off.name == "quick+demo_action_noise=0.0" and off.for_task(square).demo_action_noise == 0.0
