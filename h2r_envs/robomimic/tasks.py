@@ -29,10 +29,6 @@ PRESET_OVERRIDES = {
     "quick": {"image_size": 84, "encoder_input_size": 112, "n_demos": 50, "n_eval_episodes": 25,
               "training": {"bc": {"epochs": 1000}}},
 }
-#: Square's `quick` demos run the expert's actions with Gaussian noise (labels clean): the clone then
-#: sees the expert correct a hand beside the handle and a nut off the peg's axis, the two places
-#: where the plain demos' clone fails (docs/VALIDITY.md, Robomimic).
-SQUARE_OVERRIDES = {**PRESET_OVERRIDES, "quick": {**PRESET_OVERRIDES["quick"], "demo_action_noise": 0.1}}
 
 
 @dataclass(frozen=True)
@@ -63,8 +59,7 @@ class RobomimicTask:
     """The rubric of one step, from the readout and the robosuite env."""
 
 
-def _declare(task: str, instruction: str, sim: RobomimicTask, subgoals: tuple[str, ...],
-             overrides: dict = PRESET_OVERRIDES) -> TaskSpec:
+def _declare(task: str, instruction: str, sim: RobomimicTask, subgoals: tuple[str, ...]) -> TaskSpec:
     return register_task(TaskSpec(
         env_id=f"h2r/Robomimic-{task}-v0",
         suite="robomimic",
@@ -78,7 +73,7 @@ def _declare(task: str, instruction: str, sim: RobomimicTask, subgoals: tuple[st
         instruction=instruction,
         subgoals=subgoals,
         assets=ASSETS,
-        preset_overrides=overrides,
+        preset_overrides=PRESET_OVERRIDES,
         datasets=("robomimic",),
         tags=("sim", "robosuite", "benchmarking"),
         params=sim,
@@ -108,4 +103,4 @@ MOVE_CAN = _declare("MoveCan", "move the can into its bin", RobomimicTask(
 SQUARE = _declare("Square", "put the square nut onto the square peg", RobomimicTask(
     "NutAssemblySquare", object_body=lambda rs: rs.obj_body_id["SquareNut"],
     object_geoms=lambda rs: [g for n in rs.nuts for g in n.contact_geoms], subgoals=_square_subgoals),
-    ("grasped", "nut_lifted", "nut_on_peg"), SQUARE_OVERRIDES)
+    ("grasped", "nut_lifted", "nut_on_peg"))

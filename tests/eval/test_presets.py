@@ -69,13 +69,13 @@ def test_every_command_with_a_preset_takes_preset_options(command):
     assert chosen_preset(args).name == "smoke+n_demos=3" and chosen_preset(args).n_demos == 3
 
 
-def test_square_demos_are_noisy_at_quick_and_the_noise_can_be_pinned():
-    """Square's `quick` demos carry action noise (the other tasks' do not); it is recorded only when set."""
+def test_demo_action_noise_is_off_unless_pinned_and_recorded_only_when_set():
+    """No task's `quick` demos carry action noise; ``--preset-option demo_action_noise=X`` sets it for a run."""
     quick, square = PRESETS["quick"], h2r_envs.get_spec("h2r/Robomimic-Square-v0")
-    assert quick.for_task(square).demo_action_noise == 0.1
-    assert quick.for_task(h2r_envs.get_spec(LIFT)).demo_action_noise == 0.0
-    assert PRESETS["paper"].for_task(square).demo_action_noise == 0.0
-    assert quick.for_task(square).as_dict()["demo_action_noise"] == 0.1
-    assert "demo_action_noise" not in quick.for_task(h2r_envs.get_spec(LIFT)).as_dict(), "unset: run ids unchanged"
-    off = quick.with_fields(demo_action_noise=0)
-    assert off.name == "quick+demo_action_noise=0.0" and off.for_task(square).demo_action_noise == 0.0
+    assert quick.for_task(square).demo_action_noise == 0.0
+    assert "demo_action_noise" not in quick.for_task(square).as_dict(), "unset: run ids unchanged"
+    noisy = quick.with_fields(demo_action_noise=0.1)
+    assert noisy.name == "quick+demo_action_noise=0.1"
+    task = noisy.for_task(square)
+    assert task.demo_action_noise == 0.1 and task.as_dict()["demo_action_noise"] == 0.1 and task.n_demos == 50
+    assert quick.with_fields(demo_action_noise=0).for_task(square).demo_action_noise == 0.0
