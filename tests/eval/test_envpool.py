@@ -70,7 +70,8 @@ def test_a_hung_worker_times_out_and_is_killed():
     import os
     import signal
 
-    group = WorkerEnvs("h2r/PushT-PushT-v0", {"obs_mode": "state"}, 2, workers=2, timeout=2.0)
+    group = WorkerEnvs("h2r/PushT-PushT-v0", {"obs_mode": "state"}, 2, workers=2)
+    group.timeout = 2.0  # after the start: spawning two workers may take longer than 2 s on a loaded machine
     try:
         group.call("reset", [0, 1], [(1,), (2,)])
         os.kill(group.procs[0].pid, signal.SIGSTOP)  # alive but never answers
