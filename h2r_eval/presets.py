@@ -51,8 +51,8 @@ class Preset:
 
     def as_dict(self) -> dict:
         out = asdict(self)
-        for key, unset in (("cameras", None), ("pinned", {}), ("demo_action_noise", 0.0)):  # left out when
-            # unset: run ids stay what they were
+        # left out when unset: run ids stay what they were
+        for key, unset in (("cameras", None), ("pinned", {}), ("demo_action_noise", 0.0)):
             if out[key] == unset:
                 del out[key]
         return out
