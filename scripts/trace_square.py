@@ -4,7 +4,9 @@
 ``h2r-eval --encoder oracle-state --suite robomimic --tasks Square --policy bc`` does (the expert's
 demos from the demo store, `quick`'s BC settings, training seed 0), then rolls it out one env at a
 time and prints, every ``--every`` steps, the gripper site and nut positions (m), the action and the
-subgoals reached at that step.
+subgoals reached at that step. ``TORCH_THREADS`` (default 2) sets torch's threads; the trained
+weights, and so the exact trace, depend on it (the VALIDITY traces used 1 thread; with 2, seed 100003
+fails the same way: the nut rests on the peg's top from step ~100 on).
 
     python scripts/trace_square.py 100002 100003
 """
