@@ -74,19 +74,20 @@ class Preset:
         """
         if not values:
             return self
+        values = dict(values)
         for key, value in values.items():
             if key not in PINNABLE:
                 raise UnknownNameError("preset option", key, PINNABLE)
             if key == "demo_action_noise":
                 if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < float("inf"):
                     raise ConfigError(f"preset option {key} must be a number >= 0, got {value!r}")
+                values[key] = float(value)
                 continue
             nullable = key in ("encoder_input_size", "max_episode_steps")
             if not ((isinstance(value, int) and not isinstance(value, bool) and value > 0)
                     or (value is None and nullable)):
                 raise ConfigError(f"preset option {key} must be a positive integer{' or null' if nullable else ''}, "
                                   f"got {value!r}")
-        values = {k: float(v) if k == "demo_action_noise" else v for k, v in values.items()}
         pinned = {**self.pinned, **values}
         name = self.base_name + "".join(f"+{k}={v}" for k, v in sorted(pinned.items()))
         return replace(self, name=name, pinned=pinned, **values)

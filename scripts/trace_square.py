@@ -52,16 +52,17 @@ def main() -> None:
         actor.reset(1)
         rs = u.robosuite_env
         site, nut = rs.robots[0].eef_site_id["right"], rs.obj_body_id["SquareNut"]
-        for t in range(plan.preset.max_episode_steps or 400):
+        t, ended = 0, False
+        while not ended:  # the env truncates at the task's episode limit
             x = run.encoder.encode(None, state=u.privileged_state()[None]).numpy()
             a = actor.act([0], x, u.agent_pos()[None])[0]
             _, _, terminated, truncated, info = env.step(np.clip(a, -1.0, 1.0))
-            if t % args.every == 0 or info["is_success"] or terminated or truncated:
+            ended = info["is_success"] or terminated or truncated
+            if t % args.every == 0 or ended:
                 reached = ",".join(k for k, v in info["subgoals"].items() if v) or "-"
                 print(f"seed {seed} step {t:3d}  hand {np.round(rs.sim.data.site_xpos[site], 3)}  "
                       f"nut {np.round(rs.sim.data.body_xpos[nut], 3)}  action {np.round(a, 2)}  {reached}", flush=True)
-            if info["is_success"] or terminated or truncated:
-                break
+            t += 1
 
 
 if __name__ == "__main__":
