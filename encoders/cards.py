@@ -7,7 +7,9 @@ come from (``source``, ``sha256`` when the publisher lists one) and which rows o
 tables the encoder fills (``paper_rows = [[table id, row label], ...]``, the ids and labels of the
 paper's tables data).
 
-Weights live at ``$H2R_HOME/weights/<weights_file>``; ``$H2R_WEIGHTS`` points elsewhere.
+Weights live at ``$H2R_HOME/weights/<weights_file>`` (an absolute ``weights_file`` is used as it is);
+``$H2R_WEIGHTS`` points elsewhere. Cards the harness builds on this machine (the distilled positive
+controls) go to ``$H2R_HOME/cards/``, which the registry reads beside the zoo (:func:`local_cards`).
 """
 
 from __future__ import annotations
@@ -89,3 +91,14 @@ def load_card(path: str | Path) -> Card:
 def zoo_cards() -> dict[str, Card]:
     """Every card under ``encoders/zoo/``, by name (the file name)."""
     return declarations_in(ZOO_DIR, load_card, lambda card: card.name, what="card")
+
+
+def local_cards_dir() -> Path:
+    """``$H2R_HOME/cards``: cards built on this machine."""
+    return h2r_home() / "cards"
+
+
+def local_cards() -> dict[str, Card]:
+    """Every card under :func:`local_cards_dir` by name (read anew on every call: a command may build one)."""
+    folder = local_cards_dir()
+    return declarations_in(folder, load_card, lambda card: card.name, what="card") if folder.is_dir() else {}

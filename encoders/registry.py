@@ -1,7 +1,8 @@
 """The encoder registry: ``encoders.make(name_or_card)`` and the listing behind ``h2r-eval encoders``.
 
-Names resolve to the built-in encoders (``random-*``, ``oracle-state``) or to a card under
-``encoders/zoo/``; a path to a ``.toml`` card file works too.
+Names resolve to the built-in encoders (``random-*``, ``oracle-state``), to a card under
+``encoders/zoo/`` or to one the harness built under ``$H2R_HOME/cards/`` (the distilled positive
+controls); a path to a ``.toml`` card file works too.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from encoders.base import Encoder
-from encoders.cards import Card, load_card, zoo_cards
+from encoders.cards import Card, load_card, local_cards, zoo_cards
 from encoders.checkpoints import CheckpointError, load_strict, read_checkpoint, record_first_load, verify_sha256
 from h2r_base.errors import ConfigError, UnknownNameError
 
@@ -36,15 +37,29 @@ def _builtin_entries() -> dict[str, EncoderEntry]:
     return out
 
 
+def all_cards() -> dict[str, Card]:
+    """The zoo's cards and the ones built here (``$H2R_HOME/cards/``), by name.
+
+    Raises:
+        ConfigError: a card built here takes the name of a built-in encoder or a zoo card.
+    """
+    zoo, local = zoo_cards(), local_cards()
+    for name, card in local.items():
+        if name in zoo or name in _builtin_entries():
+            raise ConfigError(f"card {card.path}: '{name}' is already the name of a "
+                              f"{'zoo card' if name in zoo else 'built-in encoder'}; rename or remove the file")
+    return {**zoo, **local}
+
+
 def names() -> list[str]:
     """Every registered encoder name (built-ins and cards)."""
-    return sorted(set(_builtin_entries()) | set(zoo_cards()))
+    return sorted(set(_builtin_entries()) | set(all_cards()))
 
 
 def available() -> list[EncoderEntry]:
     """Every registered encoder with whether its weights are present."""
     out = dict(_builtin_entries())
-    for name, card in zoo_cards().items():
+    for name, card in all_cards().items():
         out[name] = EncoderEntry(name, card.architecture, card.source, card.weights_path.is_file(),
                                  str(card.weights_path), card.status)
     return [e for _, e in sorted(out.items())]
@@ -56,7 +71,7 @@ def resolve_card(name_or_card: str | Card) -> Card | None:
         return name_or_card
     if name_or_card in _builtin_entries():
         return None
-    cards = zoo_cards()
+    cards = all_cards()
     if name_or_card in cards:
         return cards[name_or_card]
     if str(name_or_card).endswith(".toml"):

@@ -194,6 +194,14 @@ class H2REnv(gym.Env):
     def privileged_state(self) -> np.ndarray:
         """The full task state (robot + objects + goal), float32 ``(d,)``, as ``obs_mode="state"``."""
 
+    @classmethod
+    def task_frame(cls, states: np.ndarray) -> np.ndarray:
+        """The quantities of privileged states ``(..., d)`` that one frame determines, ``(..., k)``:
+        no velocities, rotations without sign flips (:mod:`h2r_envs.taskframe`). Encoder distillation
+        and the state probe regress these. Default: the state itself (a suite whose vector has
+        velocities or quaternions overrides it)."""
+        return np.asarray(states, np.float32)
+
     def _apply_lighting(self, mode: str, rng: np.random.Generator) -> None:
         """Set the lights for a non-default mode; MuJoCo suites keep a ``SceneLighting`` here."""
         self._scene_lighting.apply(mode, rng)

@@ -196,6 +196,24 @@ class DemoStore:
         """The entry keyed by ``meta`` (see :meth:`DemoSet.open`)."""
         return DemoSet.open(self.directory(meta), meta, seeds)
 
+    def expert_meta(self, env_id: str, *, cameras: tuple[str, ...], image_size: int, lighting: str = "default",
+                    env_options: dict[str, Any] | None = None, action_noise: float = 0.0) -> dict[str, Any]:
+        """The key of the entry :meth:`record` fills with these settings (env options and a non-zero
+        action noise are part of it)."""
+        from h2r_envs import experts
+
+        expert = experts.make(env_id)
+        extra: dict[str, Any] = {"env_options": dict(env_options)} if env_options else {}
+        if action_noise:
+            extra["action_noise"] = float(action_noise)
+        return self.meta(env_id, tuple(cameras), image_size, lighting, f"{type(expert).__name__}/{expert.version}",
+                         **extra)
+
+    def find(self, meta: dict[str, Any]) -> DemoSet | None:
+        """The existing entry keyed by ``meta`` with every indexed seed, or ``None`` (nothing is written)."""
+        directory = self.directory(meta)
+        return DemoSet.from_directory(directory) if (directory / "meta.json").is_file() else None
+
     def record(
         self,
         env_id: str,
@@ -226,11 +244,8 @@ class DemoStore:
         from h2r_envs import experts
 
         expert = experts.make(env_id)
-        extra = {"env_options": dict(env_options)} if env_options else {}
-        if action_noise:
-            extra["action_noise"] = float(action_noise)
-        demo_set = self.open(self.meta(env_id, tuple(cameras), image_size, lighting,
-                                       f"{type(expert).__name__}/{expert.version}", **extra), list(seeds))
+        demo_set = self.open(self.expert_meta(env_id, cameras=cameras, image_size=image_size, lighting=lighting,
+                                              env_options=env_options, action_noise=action_noise), list(seeds))
         missing = [s for s in seeds if str(s) not in demo_set.index and not demo_set.adopt_unindexed(s)]
         expert_steps = 0
         if missing:

@@ -31,10 +31,12 @@ class FeatureCache:
         self.root = Path(root) if root is not None else h2r_home() / "features"
         self.frames_encoded = 0
 
-    def path(self, encoder: Encoder, episode: Episode, camera: str, image_size: int, output: str = "pooled",
+    def path(self, encoder: Encoder, episode: Episode | str, camera: str, image_size: int, output: str = "pooled",
              augmentation: str = "none") -> Path:
+        """The file of ``episode``'s outputs (an :class:`Episode` or its file's sha256, as the index keeps it)."""
+        sha = episode if isinstance(episode, str) else episode.sha256
         view = "state" if not encoder.needs_pixels else f"{camera}-{image_size}"
-        return self.root / encoder.fingerprint[:32] / f"{view}-{output}-{augmentation}" / f"{episode.sha256[:32]}.npy"
+        return self.root / encoder.fingerprint[:32] / f"{view}-{output}-{augmentation}" / f"{sha[:32]}.npy"
 
     def episode_features(self, encoder: Encoder, episode: Episode, camera: str, image_size: int,
                          output: str = "pooled") -> np.ndarray:

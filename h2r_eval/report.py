@@ -19,7 +19,17 @@ from h2r_base.errors import ConfigError
 from h2r_base.storage import atomic_write_text, config_hash
 from h2r_envs.specs import get_spec
 from h2r_eval.results import RESULTS_DIR, finished_cells, load_runs, task_outcomes
-from h2r_eval.stats import PairedResult, iqm, paired_test, paired_values, stratified_bootstrap, wilson_interval
+from h2r_eval.stats import (
+    MDE_ALPHA,
+    MDE_POWER,
+    PairedResult,
+    detectable,
+    iqm,
+    paired_test,
+    paired_values,
+    stratified_bootstrap,
+    wilson_interval,
+)
 
 MARK = "‡"
 
@@ -162,6 +172,22 @@ def paired_text(result: PairedResult | None) -> str:
     return f"{result.difference:+.3f} (p {result.p_value:.2g})"
 
 
+def mde_text(result: PairedResult | None) -> str:
+    """``"±21.9"``: the smallest |B - A| the comparison could have detected (:func:`h2r_eval.stats.detectable`),
+    in points (success) or the score's units; ``"> 100"`` when no difference could."""
+    if result is None or not result.n:
+        return "–"
+    mde = detectable(result)
+    if result.test == "exact McNemar":
+        return "> 100" if mde is None else f"±{100 * mde:.1f}"
+    return "–" if mde is None else f"±{mde:.3f}"
+
+
+MDE_NOTE = (f"MDE: the smallest |B − A| detectable at α {MDE_ALPHA} with power {MDE_POWER} over the episodes run, at the "
+            "observed share of discordant pairs (exact McNemar power, `h2r-eval power`); a difference smaller than it "
+            "may exist and go unseen")
+
+
 def comparison_table(runs: list[dict[str, Any]]) -> str:
     """Every pair of runs (earlier row as B, later as A) compared episode by episode: :func:`paired_comparison`.
 
@@ -177,12 +203,15 @@ def comparison_table(runs: list[dict[str, Any]]) -> str:
             tests |= {r.test for r in result.values() if r is not None}
             lines.append(f"| {_row_name(b, runs)} − {_row_name(a, runs)} | "
                          + " | ".join(paired_text(result.get(t)) for t in tasks) + f" | {paired_text(result.get('pooled'))} |")
+            lines.append(f"| MDE (α {MDE_ALPHA}, power {MDE_POWER}) | "
+                         + " | ".join(mde_text(result.get(t)) for t in tasks) + f" | {mde_text(result.get('pooled'))} |")
     how = ("success in points with exact McNemar p and the discordant pairs (only A, only B)"
            if "exact McNemar" in tests else "")
     if "paired sign-flip permutation" in tests:
         how += ("; " if how else "") + "the task's score, paired sign-flip permutation p"
     return "\n".join([*lines, "", f"Paired on shared (training seed, evaluation seed) episodes: {how}. "
-                      "p < 0.01 pooled is what the validity protocol asks of a benchmark that tells two encoders apart."])
+                      "p < 0.01 pooled is what the validity protocol asks of a benchmark that tells two encoders apart. "
+                      f"{MDE_NOTE}."])
 
 
 def _row_name(run: dict[str, Any], runs: list[dict[str, Any]]) -> str:

@@ -193,6 +193,7 @@ def _run_wave(envs, wave: list[int], n_envs: int, actor: Actor, observer: Observ
         timings.sim += time.perf_counter() - t0
         for slot, seed in zip(slots, seeds):
             records[slot] = EpisodeRecord(seed, metrics)
+        actor.seed_episodes(slots, seeds)
         started.extend(seeds)
 
     while pending or active:
@@ -260,9 +261,10 @@ def evaluate(env_id: str, encoder: Encoder, actor: Actor, seeds: list[int], sett
 
     try:
         wave = todo
-        # Sampling policies (Diffusion Policy's noise) draw from torch's global generator, which torch
-        # seeds at random in every process: seed it from the first evaluation seed to run (and restore
-        # it afterwards), so a cell's episodes are the same in every run.
+        # Sampling policies draw each episode's noise from its own generator, seeded by its evaluation
+        # seed (Actor.seed_episodes); anything else drawn from torch's global generator, which torch
+        # seeds at random in every process, is seeded from the first evaluation seed to run (and
+        # restored afterwards), so a cell's episodes are the same in every run.
         started: list[int] = []
         retried: dict[int, str] = {}  # seeds running when a worker failed -> why
 

@@ -24,7 +24,7 @@ from h2r_base.errors import ConfigError
 from h2r_envs.specs import get_spec
 from h2r_eval.presets import Preset
 from h2r_eval.results import RESULTS_DIR, finished_cells, task_outcomes
-from h2r_eval.stats import PairedResult
+from h2r_eval.stats import MDE_ALPHA, MDE_POWER, PairedResult
 
 ORACLE, FLOOR, DEFAULT = "oracle-state", "random-vit-tiny", "sim-mae-tiny"
 #: The encoders of the protocol, in the order of the table's columns.
@@ -139,6 +139,12 @@ def assess(suite: str, runs: dict[str, dict[str, Any]], experts: dict[str, Outco
     return SuiteValidity(suite, policy, preset, tasks, {e: v.get("pooled") for e, v in versus.items()}, walls, n_eval)
 
 
+def mde_text(result: PairedResult | None) -> str:
+    from h2r_eval.report import mde_text as text
+
+    return text(result)
+
+
 def _p(result: PairedResult | None) -> str:
     if result is None:
         return "–"
@@ -163,6 +169,9 @@ def validity_markdown(v: SuiteValidity, command: str | None = None) -> str:
                  "–" if t.gradient_steps is None else str(t.gradient_steps), "yes" if t.ceiling_reached else "**no**"]
         lines.append("| " + " | ".join(cells) + " |")
     pooled = "; ".join(f"{e} vs random {_p(v.pooled.get(e))}" for e in others)
+    mdes = "; ".join(f"{e} vs random pooled {mde_text(v.pooled.get(e))} ("
+                     + ", ".join(f"{get_spec(t.env_id).task} {mde_text(t.versus_floor.get(e))}" for t in v.tasks) + ")"
+                     for e in others)
     walls = ", ".join(f"{e} {v.wall_s[e] / 60:.1f} min" for e in encoders if e in v.wall_s)
     verdict = ("**valid**: every task reaches the ceiling and the suite separates the oracle from random"
                if v.valid else "**not valid**: " + "; ".join(
@@ -170,6 +179,8 @@ def validity_markdown(v: SuiteValidity, command: str | None = None) -> str:
                     if not all(t.ceiling_reached for t in v.tasks) else [])
                    + ([f"oracle vs random pooled p is not below {ALPHA}"] if not v.separates else [])))
     lines += ["", f"Pooled paired p (sign: direction of the difference): {pooled}. Wall time per encoder: {walls}.",
+              f"Minimum detectable difference (α {MDE_ALPHA}, power {MDE_POWER}, at each comparison's observed "
+              f"discordance, points): {mdes}.",
               f"Verdict: {verdict}.", ""]
     return "\n".join(lines)
 
@@ -209,3 +220,183 @@ def validate(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str]
                                       max_episode_steps=settings[env_id]["max_episode_steps"], progress=progress)
                for env_id in any_run["config"]["tasks"]}
     return assess(suite, runs, experts, policy=policy, preset=preset.name)
+
+
+# --- the positive-control ladder (``h2r-eval validate --ladder``) --------------------------------
+#: Kendall's tau (pooled) the ladder needs, and the pooled p of distilled@1 against random.
+LADDER_TAU = 0.8
+LADDER_ALPHA = 0.01
+
+
+def ladder_encoders(suite: str, env_options: dict | None = None) -> list[str]:
+    """The rungs in their known order: random-vit-tiny, distilled-vit-tiny at each ladder fraction, oracle-state."""
+    from h2r_eval.distill import LADDER_FRACTIONS, encoder_name
+
+    return [FLOOR, *[encoder_name(suite, f, env_options) for f in LADDER_FRACTIONS], ORACLE]
+
+
+def rung_label(name: str) -> str:
+    """``distilled@0.3`` for a distilled encoder, the name otherwise."""
+    from h2r_eval.distill import NAME
+
+    if name.startswith(NAME + "-") and "-f" in name:
+        return "distilled@" + name.rsplit("-f", 1)[1]
+    return name
+
+
+@dataclass
+class LadderResult:
+    suite: str
+    policy: str
+    preset: str
+    rungs: list[str]
+    """The ladder's encoders in their known order (worst first)."""
+    extra: list[str]
+    """Encoders run beside the ladder (not ranked by it; in the probe's correlation)."""
+    values: dict[str, dict[str, float]]
+    """Per task and ``"pooled"``: per encoder its success rate (a scored task: its score)."""
+    outcomes: dict[str, dict[str, Outcome]]
+    adjacent: dict[str, list[PairedResult | None]]
+    """Per task and ``"pooled"``: the paired test of each rung against the one below it."""
+    tau: dict[str, float]
+    """Per task and ``"pooled"``: Kendall's tau-b between the known order and the measured values."""
+    top_vs_floor: PairedResult | None
+    """distilled@1 against random-vit-tiny, pooled."""
+    probe_r2: dict[str, float] = field(default_factory=dict)
+    """Per encoder, the probe's mean R² over the suite's tasks."""
+    spearman: tuple[float, float] | None = None
+    """Spearman's rho (and its p) between probe R² and pooled rollout success over every encoder run."""
+    wall_s: dict[str, float] = field(default_factory=dict)
+    n_eval: int = 0
+    probe_seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def ranks(self) -> bool:
+        top = self.top_vs_floor
+        return (self.tau.get("pooled", float("nan")) >= LADDER_TAU and top is not None and top.difference > 0
+                and top.p_value < LADDER_ALPHA)
+
+
+def _kendall(values: list[float]) -> float:
+    from scipy.stats import kendalltau
+
+    if len(set(values)) < 2:
+        return float("nan")
+    return float(kendalltau(list(range(len(values))), values).statistic)
+
+
+def assess_ladder(suite: str, runs: dict[str, dict[str, Any]], rungs: list[str], *, policy: str, preset: str,
+                  probe=None) -> LadderResult:
+    """The ladder's table from its runs (every rung, plus any extra encoders) and an optional probe result."""
+    from scipy.stats import spearmanr
+
+    from h2r_eval.report import paired_comparison
+
+    extra = [e for e in runs if e not in rungs]
+    env_ids = list(runs[rungs[0]]["config"]["tasks"])
+    outcomes = {t: {e: _outcome(r, t) for e, r in runs.items()} for t in env_ids}
+    values: dict[str, dict[str, float]] = {}
+    for t in env_ids:
+        values[t] = {e: (o.score if o.score is not None else o.rate) for e, o in outcomes[t].items()}
+    pooled = {}
+    for e in runs:
+        if all(outcomes[t][e].score is not None for t in env_ids):
+            pooled[e] = sum(outcomes[t][e].score for t in env_ids) / len(env_ids)
+        else:
+            k, n = sum(outcomes[t][e].k for t in env_ids), sum(outcomes[t][e].n for t in env_ids)
+            pooled[e] = k / n if n else 0.0
+    values["pooled"] = pooled
+    pairs = [paired_comparison(runs[lo], runs[hi]) for lo, hi in zip(rungs, rungs[1:])]
+    adjacent = {t: [p.get(t) for p in pairs] for t in [*env_ids, "pooled"]}
+    tau = {t: _kendall([values[t][e] for e in rungs]) for t in [*env_ids, "pooled"]}
+    top = paired_comparison(runs[rungs[0]], runs[rungs[-2]]).get("pooled")
+    out = LadderResult(suite, policy, preset, list(rungs), extra, values, outcomes, adjacent, tau, top,
+                       wall_s={e: float(r.get("timings", {}).get("total_s", 0.0)) for e, r in runs.items()},
+                       n_eval=max((len(s) for r in runs.values() for s in r["config"]["eval_seeds"].values()), default=0))
+    if probe is not None:
+        out.probe_r2 = {e: probe.mean(e) for e in probe.r2}
+        out.probe_seconds = dict(probe.seconds)
+        shared = [e for e in runs if e in out.probe_r2]
+        if len(shared) >= 3:
+            rho = spearmanr([out.probe_r2[e] for e in shared], [pooled[e] for e in shared])
+            out.spearman = (float(rho.statistic), float(rho.pvalue))
+    return out
+
+
+def ladder_markdown(v: LadderResult, command: str | None = None) -> str:
+    """The ladder's table: per task and pooled, each rung's success, adjacent paired p, Kendall's tau."""
+    encoders = v.rungs + v.extra
+    labels = [rung_label(e) for e in encoders]
+    pair_heads = [f"p {rung_label(hi)} vs {rung_label(lo)}" for lo, hi in zip(v.rungs, v.rungs[1:])]
+    head = ["task", *labels, *pair_heads, "Kendall τ"]
+    lines = [f"### Ladder: {v.suite} — {v.policy}, preset {v.preset}, {v.n_eval} evaluation episodes per task", ""]
+    if command:
+        lines += [f"`{command}`", ""]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for t in [*v.outcomes, "pooled"]:
+        if t == "pooled":
+            cells = ["**pooled**", *[f"{100 * v.values[t][e]:.1f}" for e in encoders]]
+        else:
+            cells = [get_spec(t).task, *[v.outcomes[t][e].text() for e in encoders]]
+        cells += [_p(r) for r in v.adjacent[t]]
+        cells.append("–" if v.tau[t] != v.tau[t] else f"{v.tau[t]:.2f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    top = v.top_vs_floor
+    lines += ["", f"Known order: {' < '.join(rung_label(e) for e in v.rungs)}. Paired p: exact McNemar "
+              "(scores: sign-flip) of each rung against the one below it; the sign is the direction of the difference. "
+              f"{rung_label(v.rungs[-2])} vs {rung_label(v.rungs[0])} pooled: "
+              f"{'–' if top is None else f'{100 * top.difference:+.1f} points (p {top.p_value:.2g}), MDE {mde_text(top)}'}."]
+    if v.probe_r2:
+        probe = ", ".join(f"{rung_label(e)} {v.probe_r2[e]:.3f}" for e in encoders if e in v.probe_r2)
+        secs = ", ".join(f"{rung_label(e)} {v.probe_seconds[e]:.1f} s" for e in encoders if e in v.probe_seconds)
+        rho = "–" if v.spearman is None else f"{v.spearman[0]:.2f} (p {v.spearman[1]:.2g})"
+        lines.append(f"Probe R² (ridge to the task-frame state, held-out demo seeds, mean over tasks): {probe}. "
+                     f"Spearman ρ between probe R² and pooled success over the {len(v.probe_r2)} encoders: {rho}. "
+                     f"Probe time per encoder: {secs}.")
+    walls = ", ".join(f"{rung_label(e)} {v.wall_s[e] / 60:.1f} min" for e in encoders if e in v.wall_s)
+    lines.append(f"Wall time per encoder: {walls}.")
+    reasons = []
+    if not v.tau.get("pooled", float("nan")) >= LADDER_TAU:
+        reasons.append(f"pooled Kendall τ is not ≥ {LADDER_TAU}")
+    if not (top is not None and top.difference > 0 and top.p_value < LADDER_ALPHA):
+        reasons.append(f"{rung_label(v.rungs[-2])} does not beat random at pooled p < {LADDER_ALPHA}")
+    verdict = "**ranks pixel encoders**: the measured order follows the known one and the top pixel rung beats " \
+              "random" if v.ranks else "**does not rank pixel encoders yet**: " + "; ".join(reasons)
+    lines += [f"Verdict: {verdict}.", ""]
+    return "\n".join(lines)
+
+
+def ladder(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str] | None = None,
+           extra: tuple[str, ...] | None = None, results_dir: Path = RESULTS_DIR, policy_options=None,
+           env_options: dict | None = None, progress: bool = True, workers: int = 1, log=print) -> LadderResult:
+    """Build the distilled rungs (if not built), run (or resume) every rung and ``extra`` with one policy
+    and preset, probe every encoder's cached demo features, and assess the ladder.
+
+    ``extra`` defaults to ``sim-mae-tiny`` when its weights are here.
+    """
+    import encoders as zoo
+
+    from h2r_eval.distill import LADDER_FRACTIONS, distill
+    from h2r_eval.pipeline import RunRequest, run
+    from h2r_eval.probe import probe
+
+    env_options = dict(env_options or {})
+    if extra is None:
+        entries = {e.name: e for e in zoo.available()}
+        extra = (DEFAULT,) if entries[DEFAULT].weights_available else ()
+    rungs = ladder_encoders(suite, env_options)
+    for f in sorted(LADDER_FRACTIONS, reverse=True):  # the longest builds every snapshot on its way
+        distill(suite, f, env_options=env_options, progress=progress, workers=workers)
+    names = [*rungs, *[e for e in extra if e not in rungs]]
+    requests = [RunRequest(encoder=e, suite=suite, policy=policy, preset=preset, tasks=tasks,
+                           env_options=dict(env_options), policy_options=dict(policy_options or {}),
+                           results_dir=results_dir, progress=progress, workers=workers) for e in names]
+    for r in requests:
+        r.validate()
+    check_weights(names)
+    runs = {}
+    for r in requests:
+        log(f"[h2r-eval validate --ladder] {r.encoder} on {suite} with {policy}, preset {preset.name}")
+        runs[r.encoder] = run(r).data
+    result = probe(names, suite, preset=preset, tasks=tasks, env_options=env_options, progress=progress)
+    return assess_ladder(suite, runs, rungs, policy=policy, preset=preset.name, probe=result)

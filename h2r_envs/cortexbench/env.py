@@ -29,6 +29,7 @@ from h2r_envs.core import H2REnv
 from h2r_envs.lighting import SceneLighting
 from h2r_envs.rendering import MujocoCameras
 from h2r_envs.specs import task_spec
+from h2r_envs.taskframe import quaternion_outer
 
 _FLIPPED = ("corner", "corner2", "corner3", "corner4", "topview")
 
@@ -121,6 +122,15 @@ class CortexBenchEnv(H2REnv):
 
     def privileged_state(self) -> np.ndarray:
         return self._state.copy()
+
+    @classmethod
+    def task_frame(cls, states: np.ndarray) -> np.ndarray:
+        """MetaWorld's vector without its previous-frame copy (``[18:36]``, a velocity in disguise),
+        each object quaternion as ``q q^T`` (MetaWorld mixes component orders and signs between tasks):
+        hand (3), gripper opening (1), per object position (3) and rotation (10), goal (3)."""
+        s = np.asarray(states, np.float32)
+        return np.concatenate([s[..., 0:7], quaternion_outer(s[..., 7:11]), s[..., 11:14],
+                               quaternion_outer(s[..., 14:18]), s[..., 36:39]], axis=-1)
 
     @property
     def metaworld_env(self):

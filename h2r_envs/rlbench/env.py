@@ -56,6 +56,7 @@ from h2r_envs.robomimic.robosuite_setup import (
     seeded_global_numpy,
 )
 from h2r_envs.specs import task_spec
+from h2r_envs.taskframe import quaternion_outer
 
 #: Keyframe positions: centre and half extent (m, world) of the box ``[-1, 1]^3`` maps to.
 WORKSPACE = (TABLE_OFFSET + np.array([0.0, 0.0, 0.3]), np.array([0.4, 0.45, 0.3]))
@@ -197,6 +198,25 @@ class RLBenchEnv(RobosuiteAccess, H2REnv):
 
     def privileged_state(self) -> np.ndarray:
         return self._state_vector()
+
+    #: Where robosuite's ``robot0_proprio-state`` pieces sit in :meth:`_state_vector` (after the 10
+    #: object values): joint positions, their cos and sin, joint velocities, end-effector position,
+    #: its quaternion (x, y, z, w), the site's quaternion, finger positions and velocities.
+    _PROPRIO = {"joint_pos": (10, 17), "joint_pos_cos": (17, 24), "joint_pos_sin": (24, 31), "joint_vel": (31, 38),
+                "eef_pos": (38, 41), "eef_quat": (41, 45), "eef_quat_site": (45, 49), "gripper_qpos": (49, 51),
+                "gripper_qvel": (51, 53)}
+
+    @classmethod
+    def task_frame(cls, states: np.ndarray) -> np.ndarray:
+        """Hinge angle, object position, yaw (sin, cos) and tab position; the arm's joint angles (cos,
+        sin), end-effector position and rotation (``q q^T``), finger positions. Left out: the hinge's and
+        the joints' velocities, the raw joint angles (their cos / sin are kept) and the site quaternion
+        (the end-effector's again)."""
+        s = np.asarray(states, np.float32)
+        p = cls._PROPRIO
+        return np.concatenate([s[..., 0:1], s[..., 2:10], s[..., p["joint_pos_cos"][0]:p["joint_pos_sin"][1]],
+                               s[..., slice(*p["eef_pos"])], quaternion_outer(s[..., slice(*p["eef_quat"])]),
+                               s[..., slice(*p["gripper_qpos"])]], axis=-1)
 
     def close(self) -> None:
         self._cameras.close()

@@ -9,13 +9,16 @@
     h2r-eval table ID [--preset P] [--rows R,...] [--policy P] [--stand-in [ROW=]E] [--format text|markdown|latex|csv|json]
                       [--select final|max] [--allow-mismatch] [--no-run]
     h2r-eval table --list
-    h2r-eval validate --suite S [--policy P] [--preset quick] [--encoders E,...] [--out FILE]
+    h2r-eval validate --suite S [--policy P] [--preset quick] [--encoders E,...] [--ladder] [--out FILE]
+    h2r-eval probe --encoder E[,E2,...] --suite S [--preset quick] [--encode]
+    h2r-eval power [--delta D] [--episodes N] [--discordance d] [--alpha 0.05] [--power 0.8]
     h2r-eval report [--allow-mismatch]
     h2r-eval submit RESULT.json
     h2r-eval envs [--suite S] [--tag T] [--episodes 20]
     h2r-eval encoders
     h2r-eval policies
     h2r-eval pretrain [--method mae|r3m] [--preset P] [--data DIR] ...
+    h2r-eval pretrain --preset distilled-vit-tiny --suite S [--fraction F] [--demo-density dense]
 
 Bad input (an unknown name, a bad value) prints one line naming the valid choices and exits 2.
 This package is the top of the stack: nothing else in the project imports it.
@@ -68,6 +71,16 @@ def _positive(text: str) -> int:
         v = -1
     if v <= 0:
         raise argparse.ArgumentTypeError(f"must be a positive integer, got '{text}'")
+    return v
+
+
+def _fraction(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not 0.0 < v <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be a number in (0, 1], got '{text}' (0 is random-vit-tiny itself)")
     return v
 
 
@@ -168,7 +181,8 @@ def _add_demos(sub) -> None:
 def _add_pretrain(sub) -> None:
     pre = sub.add_parser("pretrain", help="MAE / R3M pre-training (or build the default sim-mae-tiny)")
     pre.add_argument("--method", default="mae", help="mae | r3m (default: mae)")
-    pre.add_argument("--preset", default="smoke", help="paper | smoke | sim-mae-tiny (default: smoke)")
+    pre.add_argument("--preset", default="smoke",
+                     help="paper | smoke | sim-mae-tiny | distilled-vit-tiny (default: smoke)")
     pre.add_argument("--data", help="frame folders / video files folder, or an h2r demo store")
     pre.add_argument("--labels", help="labels file: SSv2's label JSON or {video_id: text}")
     pre.add_argument("--arch", dest="architecture", help="encoder architecture, e.g. timm:vit_base_patch16_224")
@@ -178,6 +192,15 @@ def _add_pretrain(sub) -> None:
     pre.add_argument("--lr", type=float, help="peak learning rate (overrides the preset)")
     pre.add_argument("--image-size", type=_positive, help="training frame size (overrides the preset)")
     pre.add_argument("--text-encoder", help="R3M: local Hugging Face model folder (default: hashed bag of words)")
+    pre.add_argument("--suite", help="distilled-vit-tiny: the suite whose demo frames and task state it learns")
+    pre.add_argument("--fraction", type=_fraction, metavar="F",
+                     help="distilled-vit-tiny: the share of its training budget, in (0, 1] (default 1; the ladder "
+                          "uses 0.1, 0.3, 1)")
+    pre.add_argument("--env-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
+                     help="distilled-vit-tiny: an env option of the demos it learns from, e.g. action_mode=delta")
+    pre.add_argument("--demo-density", choices=("sparse", "dense"), help="distilled-vit-tiny on rlbench: keyframe or dense demos")
+    pre.add_argument("--workers", type=_workers, default="auto", metavar="N|auto",
+                     help="distilled-vit-tiny: processes recording its demos (default auto)")
     pre.add_argument("--no-progress", action="store_true")
 
 
@@ -220,7 +243,34 @@ def _add_validate(sub) -> None:
     val.add_argument("--out", type=Path, help="also write the Markdown report to this file")
     val.add_argument("--workers", type=_workers, default="auto", metavar="N|auto",
                      help="env worker processes, as for run (default auto); the episodes do not depend on it")
+    val.add_argument("--ladder", action="store_true",
+                     help="the positive-control ladder instead: random-vit-tiny < distilled-vit-tiny at 0.1 / 0.3 / 1 "
+                          "< oracle-state (built if missing), each rung's success, adjacent paired p, Kendall's tau, "
+                          "the probe's R² and its Spearman rho against success; --encoders then names encoders run "
+                          "beside the ladder (default: sim-mae-tiny when its weights are here)")
     _add_common(val, suite_required=True)
+
+
+def _add_probe(sub) -> None:
+    pro = sub.add_parser("probe", help="rollout-free: ridge probe from cached demo features to the task state, R²")
+    pro.add_argument("--encoder", required=True, type=_csv_list, help="encoder name(s), comma-separated")
+    pro.add_argument("--env-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
+                     help="an env option of the demos, as the run used (e.g. action_mode=delta)")
+    pro.add_argument("--demo-density", choices=("sparse", "dense"), help="RLBench: keyframe or dense demos")
+    pro.add_argument("--encode", action="store_true",
+                     help="record the missing demos and encode the missing features first (default: cache only)")
+    pro.add_argument("--out", type=Path, help="also write the Markdown table to this file")
+    _add_common(pro, suite_required=True)
+
+
+def _add_power(sub) -> None:
+    pw = sub.add_parser("power", help="plan a comparison: power, minimum detectable difference or episodes needed")
+    pw.add_argument("--delta", type=float, help="B - A as a success fraction (0.05 = 5 points)")
+    pw.add_argument("--episodes", type=int, help="paired episodes per comparison (per task, or pooled)")
+    pw.add_argument("--discordance", type=float,
+                    help="share of episode pairs where exactly one encoder succeeds (default 0.3, see docs/VALIDITY.md)")
+    pw.add_argument("--alpha", type=float, default=0.05, help="two-sided level (default 0.05)")
+    pw.add_argument("--power", type=float, default=0.8, help="power asked for (default 0.8)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -250,6 +300,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="measure only this suite (repeatable; default: every suite)")
     doc.add_argument("--no-speed", action="store_true", help="skip the per-suite speed measurement")
     _add_pretrain(sub)
+    _add_probe(sub)
+    _add_power(sub)
     parser.set_defaults(command_names=tuple(sub.choices))
     return parser
 
@@ -283,7 +335,7 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into `head` and the like
         sys.stderr.close()
         return 0
-    if args.command in ("run", "demos", "pretrain", "validate"):
+    if args.command in ("run", "demos", "pretrain", "validate", "probe"):
         print(f"[h2r-eval] wall time {time.perf_counter() - t0:.1f} s")
     return rc
 

@@ -26,13 +26,14 @@ DEMO_DENSITY = {"sparse": "keyframe", "dense": "delta"}
 def _env_options(args) -> dict:
     """``--env-option`` pairs with ``--demo-density`` turned into the action mode it means."""
     env_options = dict(getattr(args, "env_option", []))
-    if args.demo_density:
+    if getattr(args, "demo_density", None):
         from h2r_envs.core import env_option_names
         from h2r_envs.specs import suite_specs
 
         if "action_mode" in env_options:
             raise ConfigError("give --demo-density or --env-option action_mode=..., not both")
-        if not all("action_mode" in env_option_names(s) for s in suite_specs(args.suite, _split_tasks(args.tasks))):
+        tasks = _split_tasks(getattr(args, "tasks", None))
+        if not all("action_mode" in env_option_names(s) for s in suite_specs(args.suite, tasks)):
             raise ConfigError(f"--demo-density applies to suites with keyframe and dense demos (rlbench), "
                               f"not {args.suite}")
         env_options["action_mode"] = DEMO_DENSITY[args.demo_density]
@@ -119,24 +120,96 @@ def cmd_validate(args) -> int:
     import shlex
 
     from h2r_base.storage import atomic_write_text
-    from h2r_eval.validate import ENCODERS, validate, validity_markdown
+    from h2r_eval.validate import ENCODERS, ladder, ladder_markdown, validate, validity_markdown
 
-    result = validate(args.suite, preset=chosen_preset(args), policy=args.policy, tasks=_split_tasks(args.tasks),
-                      encoders=tuple(args.encoders or ENCODERS), results_dir=args.results,
-                      policy_options=dict(args.option), env_options=_env_options(args), progress=not args.no_progress,
-                      workers=workers(args))
     command = ["h2r-eval", "validate", "--suite", args.suite, "--policy", args.policy, "--preset", args.preset]
+    command += ["--ladder"] if args.ladder else []
     command += ["--tasks", *args.tasks] if args.tasks else []
     command += ["--encoders", ",".join(args.encoders)] if args.encoders else []
     command += ["--demo-density", args.demo_density] if args.demo_density else []
     command += [a for k, v in args.preset_option for a in ("--preset-option", f"{k}={json.dumps(v)}")]
     command += [a for k, v in args.option for a in ("--option", f"{k}={json.dumps(v)}")]
-    text = validity_markdown(result, " ".join(map(shlex.quote, command)))
+    if args.ladder:
+        result = ladder(args.suite, preset=chosen_preset(args), policy=args.policy, tasks=_split_tasks(args.tasks),
+                        extra=tuple(args.encoders) if args.encoders is not None else None, results_dir=args.results,
+                        policy_options=dict(args.option), env_options=_env_options(args),
+                        progress=not args.no_progress, workers=workers(args))
+        text = ladder_markdown(result, " ".join(map(shlex.quote, command)))
+    else:
+        result = validate(args.suite, preset=chosen_preset(args), policy=args.policy, tasks=_split_tasks(args.tasks),
+                          encoders=tuple(args.encoders or ENCODERS), results_dir=args.results,
+                          policy_options=dict(args.option), env_options=_env_options(args),
+                          progress=not args.no_progress, workers=workers(args))
+        text = validity_markdown(result, " ".join(map(shlex.quote, command)))
     print()
     print(text)
     if args.out is not None:
         atomic_write_text(args.out, text)
         print(f"[h2r-eval] wrote {args.out}")
+    return 0
+
+
+def cmd_probe(args) -> int:
+    """``h2r-eval probe``: the ridge probe's held-out R² per encoder and task (:mod:`h2r_eval.probe`)."""
+    import shlex
+
+    from h2r_base.storage import atomic_write_text
+    from h2r_eval.probe import probe
+
+    preset = chosen_preset(args)
+    command = ["h2r-eval", "probe", "--encoder", ",".join(args.encoder), "--suite", args.suite, "--preset", args.preset]
+    command += ["--tasks", *args.tasks] if args.tasks else []
+    command += ["--demo-density", args.demo_density] if args.demo_density else []
+    command += [a for k, v in args.env_option for a in ("--env-option", f"{k}={v}")]
+    command += [a for k, v in args.preset_option for a in ("--preset-option", f"{k}={v}")]
+    result = probe(args.encoder, args.suite, preset=preset, tasks=_split_tasks(args.tasks), env_options=_env_options(args),
+                   cameras=tuple(args.cameras) if args.cameras else None, encode=args.encode,
+                   progress=not args.no_progress, command=" ".join(map(shlex.quote, command)))
+    text = result.markdown()
+    print(text)
+    if args.out is not None:
+        atomic_write_text(args.out, text + "\n")
+        print(f"[h2r-eval] wrote {args.out}")
+    return 0
+
+
+def cmd_power(args) -> int:
+    """``h2r-eval power``: with --delta and --episodes the power; with --episodes alone the minimum
+    detectable difference; with --delta alone the episodes needed (exact McNemar)."""
+    from h2r_eval.stats import DEFAULT_DISCORDANCE, mcnemar_episodes, mcnemar_mde, mcnemar_power
+
+    if args.delta is None and args.episodes is None:
+        raise ConfigError("give --delta (a success fraction, 0.05 = 5 points), --episodes, or both")
+    if not 0.0 < args.alpha < 1.0:
+        raise ConfigError(f"--alpha must be in (0, 1), got {args.alpha}")
+    if not 0.0 < args.power < 1.0:
+        raise ConfigError(f"--power must be in (0, 1), got {args.power}")
+    if args.episodes is not None and args.episodes <= 0:
+        raise ConfigError(f"--episodes must be a positive integer, got {args.episodes}")
+    if args.delta is not None and not 0.0 < abs(args.delta) <= 1.0:
+        raise ConfigError(f"--delta is a success fraction in (0, 1] (0.05 = 5 points), got {args.delta}")
+    given = args.discordance is not None
+    d = args.discordance if given else DEFAULT_DISCORDANCE
+    if not 0.0 < d <= 1.0:
+        raise ConfigError(f"--discordance is a share of episode pairs in (0, 1], got {d}")
+    if given and args.delta is not None and abs(args.delta) > d:
+        raise ConfigError(f"a difference of {args.delta:g} needs at least {abs(args.delta):g} of the pairs discordant; "
+                          f"--discordance {d:g} is impossible with it")
+    how = (f"exact McNemar, α {args.alpha:g} two-sided, discordance {d:g}"
+           + ("" if given else " (the default: see docs/VALIDITY.md, Resolution)"))
+    if args.delta is not None and args.episodes is not None:
+        p = mcnemar_power(args.episodes, max(d, abs(args.delta)), abs(args.delta), args.alpha)
+        print(f"power {p:.3f} to detect B − A = {100 * args.delta:+.1f} points over {args.episodes} paired episodes ({how})")
+    elif args.episodes is not None:
+        mde = mcnemar_mde(args.episodes, d, args.alpha, args.power)
+        shown = "none up to 100 points" if mde is None else f"{100 * mde:.1f} points"
+        print(f"minimum detectable difference: {shown} (power {args.power:g} over {args.episodes} paired episodes; "
+              f"{how}, or the difference itself where larger)")
+    else:
+        n = mcnemar_episodes(args.delta, d, args.alpha, args.power)
+        shown = "more than 1,000,000" if n is None else f"{n}"
+        print(f"paired episodes per task needed: {shown} (to detect {100 * abs(args.delta):.1f} points with power "
+              f"{args.power:g}; {how})")
     return 0
 
 
@@ -212,8 +285,39 @@ def cmd_envs(args) -> int:
     return 0
 
 
+def cmd_distill(args) -> int:
+    """``h2r-eval pretrain --preset distilled-vit-tiny --suite S [--fraction F]``."""
+    from h2r_envs.core import check_env_options
+    from h2r_envs.specs import suite_specs
+    from h2r_eval.distill import distill
+
+    if not args.suite:
+        raise ConfigError("--preset distilled-vit-tiny needs --suite: the suite whose demos and state it learns")
+    options = _env_options(args)
+    for spec in suite_specs(args.suite):
+        check_env_options(spec, options)
+    report = distill(args.suite, args.fraction if args.fraction is not None else 1.0, env_options=options,
+                     progress=not args.no_progress, workers=workers(args))
+    if report.get("cached"):
+        print(f"[h2r-eval] {report['name']} already built: {report['weights']}")
+    else:
+        print(f"[h2r-eval] {report['name']}: {report['step']} of {report['recipe']['steps']} steps, loss "
+              f"{report['loss_first']:.4f} -> {report['loss_last_mean']:.4f}")
+    per_task = ", ".join(f"{k.split('/')[-1]} {v:.3f}" for k, v in report["heldout_r2"].items())
+    print(f"[h2r-eval] held-out R² of its heads (probe held-out demo seeds): {per_task}; mean {report['heldout_r2_mean']:.3f}")
+    print(f"[h2r-eval] card {report['card']}")
+    return 0
+
+
 def cmd_pretrain(args) -> int:
     from h2r_eval.pretraining import SIM_MAE_TINY_MAX_RATIO, pretrain
+
+    if args.preset == "distilled-vit-tiny":
+        return cmd_distill(args)
+    for flag, value in (("--suite", args.suite), ("--fraction", args.fraction), ("--demo-density", args.demo_density),
+                        ("--env-option", args.env_option)):
+        if value:
+            raise ConfigError(f"{flag} is an option of --preset distilled-vit-tiny, not of --preset {args.preset}")
 
     report = pretrain(args.method, args.preset, data=args.data, labels=args.labels, out_dir=args.out,
                       text_encoder=args.text_encoder, progress=not args.no_progress, architecture=args.architecture,
@@ -314,4 +418,4 @@ def cmd_submit(args) -> int:
 
 COMMANDS = {"doctor": cmd_doctor, "run": cmd_run, "demos": cmd_demos, "table": cmd_table, "report": cmd_report, "submit": cmd_submit,
             "envs": cmd_envs, "encoders": cmd_encoders, "policies": cmd_policies, "pretrain": cmd_pretrain,
-            "validate": cmd_validate}
+            "validate": cmd_validate, "probe": cmd_probe, "power": cmd_power}

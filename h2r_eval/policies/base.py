@@ -120,6 +120,12 @@ class Actor(ABC):
         :meth:`act` gets their first observations. Only called when :meth:`can_restart` is true."""
         raise NotImplementedError(f"{type(self).__name__} cannot restart single slots")
 
+    def seed_episodes(self, slots: Sequence[int], seeds: Sequence[int]) -> None:
+        """The evaluation seeds of the episodes starting in ``slots`` (called after :meth:`reset` and
+        before :meth:`restart`). A policy that samples draws each episode's randomness from a generator
+        seeded by that episode's seed, so that an episode's outcome does not depend on which other
+        episodes share its batch. Default: nothing to seed (a deterministic policy)."""
+
     @abstractmethod
     def save(self, path: str | Path) -> Path:
         """Write the actor to the folder ``path`` (its weights and a :data:`CARD_FILE`)."""

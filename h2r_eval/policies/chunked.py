@@ -136,6 +136,11 @@ class ChunkedConfig(PolicyConfig):
         """Whether lerobot's ``policy`` reads the coming step's observation (from its queues)."""
         raise NotImplementedError
 
+    def chunk_noise(self, policy, generators: list) -> Any:
+        """The initial noise of the chunk the coming ``select_action`` plans, one row per slot from
+        that slot's generator, or ``None`` (a policy that does not sample, or no chunk planned now)."""
+        return None
+
     def restartable(self, policy) -> bool:
         """Whether lerobot's ``policy`` plans a new chunk for the whole batch at the coming step, so a
         slot can start a new episode there."""
@@ -263,6 +268,11 @@ class ChunkedActor(Actor):
     def reset(self, n: int) -> None:
         self.policy.reset()
         self._n, self._last, self._fresh = n, {}, []
+        self._generators: list[torch.Generator | None] = [None] * n
+
+    def seed_episodes(self, slots: Sequence[int], seeds: Sequence[int]) -> None:
+        for slot, seed in zip(slots, seeds):
+            self._generators[slot] = torch.Generator().manual_seed(int(seed))
 
     def can_restart(self) -> bool:
         # at a chunk boundary (the next call plans a chunk for the whole batch); temporal ensembling
@@ -306,8 +316,13 @@ class ChunkedActor(Actor):
             batch[key] = t.to(self._device)
         if self._fresh:
             self._start_history(batch)
+        noise = self.cfg.chunk_noise(self.policy, getattr(self, "_generators", [None] * self._n))
         with torch.inference_mode():
-            actions = self.policy.select_action(batch).cpu().numpy()[slots]
+            if noise is None:
+                actions = self.policy.select_action(batch)
+            else:
+                actions = self.policy.select_action(batch, noise=noise.to(self._device))
+        actions = actions.cpu().numpy()[slots]
         return self.norms["action"].inverse(actions) if "action" in self.norms else actions
 
     def _start_history(self, batch: dict[str, torch.Tensor]) -> None:

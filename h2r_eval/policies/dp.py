@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import torch
+
 from h2r_base.errors import ConfigError
 from h2r_eval.policies import register_policy
 from h2r_eval.policies.chunked import ChunkedConfig, chunked_policy
@@ -82,6 +84,16 @@ class DPConfig(ChunkedConfig):
 
     def restartable(self, policy) -> bool:
         return len(policy._queues["action"]) == 0
+
+    def chunk_noise(self, policy, generators):
+        # lerobot draws the chunk's initial noise for the whole batch from one generator; one row per
+        # slot from the slot's own generator makes an episode independent of its batch (DDIM adds no
+        # noise after the first draw: its eta is 0)
+        if len(policy._queues["action"]) or not any(g is not None for g in generators):
+            return None
+        shape = (policy.config.horizon, policy.config.action_feature.shape[0])
+        return torch.stack([torch.randn(shape, generator=g) if g is not None else torch.zeros(shape)
+                            for g in generators])
 
 
 SPEC = register_policy(chunked_policy(

@@ -13,7 +13,7 @@ import json
 from typing import Any
 
 from h2r_eval.tables.build import TableBuild
-from h2r_eval.tables.summary import RowView, TableView, Value, cell_value, paired_cells, summarise
+from h2r_eval.tables.summary import RowView, TableView, Value, cell_value, paired_cells, summarise, unit_scale
 
 FORMATS = ("text", "markdown", "latex", "csv", "json")
 MARK = "‡"
@@ -81,7 +81,35 @@ def grid(view: TableView) -> tuple[list[str], list[list[str]], list[str]]:
     for d in view.deltas:
         label = f"Δ {d.b} − {d.a}" + (f" ({d.block})" if d.block else "")
         body.append([label] + [_delta_text(d.cells[c.env_id], unit) for c in build.columns] + [""] * len(aggs))
+        body.append(["  MDE"] + [_mde_text(d.cells[c.env_id], unit) for c in build.columns] + [""] * len(aggs))
+        body.append(["  episodes for the paper's Δ"] + [_needed_text(d.cells[c.env_id], d.paper.get(c.env_id), unit)
+                                                       for c in build.columns] + [""] * len(aggs))
     return header, body, footer(view)
+
+
+def _mde_text(result, unit: str) -> str:
+    """``±12.3``: the delta's minimum detectable difference in the table's unit (``>`` the scale: none)."""
+    from h2r_eval.stats import detectable
+
+    if result is None:
+        return "–"
+    mde, scale = detectable(result), unit_scale(unit)
+    if mde is None:
+        return f"> {scale:g}" if result.test == "exact McNemar" else "–"
+    return f"±{scale * mde:.2f}" if unit == "fraction" else f"±{scale * mde:.1f}"
+
+
+def _needed_text(result, paper_delta: float | None, unit: str) -> str:
+    """``275 (paper +4.1)``: paired episodes per task that detect the paper's own B - A."""
+    from h2r_eval.stats import episodes_for
+
+    if paper_delta is None:
+        return "–"
+    shown = f"{paper_delta:+.2f}" if unit == "fraction" else f"{paper_delta:+.1f}"
+    if paper_delta == 0:
+        return f"– (paper {shown})"
+    n = episodes_for(paper_delta / unit_scale(unit), result)
+    return f"{n if n is not None else '> 10^6'} (paper {shown})"
 
 
 def rubric_grid(build: TableBuild) -> tuple[list[str], list[list[str]], list[str]]:
@@ -106,7 +134,15 @@ def rubric_grid(build: TableBuild) -> tuple[list[str], list[list[str]], list[str
             deltas = []
             for a, b in pairs:
                 res = paired_cells(build.cell(by_label[a], col), build.cell(by_label[b], col), subgoal)
-                deltas.append("–" if res is None else f"{res.b_only - res.a_only:+d} p={res.p_value:.3g}")
+                if res is None:
+                    deltas.append("–")
+                    continue
+                scale = res.n or 1  # counts: the rubric's deltas are in reached episodes
+                from h2r_eval.stats import detectable
+
+                mde = detectable(res)
+                mde_text = f"±{scale * mde:.1f}" if mde is not None else f"> {scale}"
+                deltas.append(f"{res.b_only - res.a_only:+d} p={res.p_value:.3g} MDE {mde_text}")
             body.append([col.task, line] + cells + deltas)
     return header, body, footer(summarise(build))
 
@@ -201,16 +237,23 @@ def records(view: TableView) -> list[dict[str, Any]]:
                         "encoder": r.row.encoder, "stand_in": r.row.stand_in, "group": c.group, "task": c.task,
                         "env_id": c.env_id, "status": cell.status, "n": cell.ours.n, "value": cell.ours.point,
                         "low": cell.ours.low, "high": cell.ours.high, "paper": cell.paper, "mixed": cell.marked,
-                        "p_value": None})
+                        "p_value": None, "mde": None, "episodes_for_paper_delta": None})
     for d in view.deltas:
         for c in build.columns:
             res = d.cells[c.env_id]
             scale = 1.0 if view.unit == "fraction" else 100.0
+            from h2r_eval.stats import detectable, episodes_for
+
+            mde = detectable(res) if res else None
+            paper = d.paper.get(c.env_id)
             out.append({"table": build.spec.table, "kind": "delta", "block": d.block, "row": f"{d.b} - {d.a}",
                         "encoder": None, "stand_in": None, "group": c.group, "task": c.task, "env_id": c.env_id,
                         "status": "" if res else "no paired episodes", "n": res.n if res else 0,
-                        "value": scale * res.difference if res else None, "low": None, "high": None, "paper": None,
-                        "mixed": False, "p_value": res.p_value if res else None})
+                        "value": scale * res.difference if res else None, "low": None, "high": None, "paper": paper,
+                        "mixed": False, "p_value": res.p_value if res else None,
+                        "mde": scale * mde if mde is not None else None,
+                        "episodes_for_paper_delta": (episodes_for(paper / unit_scale(view.unit), res)
+                                                     if paper else None)})
     return out
 
 

@@ -15,6 +15,9 @@ from typing import Any
 import numpy as np
 
 from h2r_eval.stats import (
+    DEFAULT_DISCORDANCE,
+    MDE_ALPHA,
+    MDE_POWER,
     bootstrap_mean_interval,
     iqm,
     paired_test,
@@ -62,6 +65,8 @@ class DeltaView:
     block: str | None
     cells: dict[str, Any]
     """By env id: a PairedResult (or ``None``)."""
+    paper: dict[str, float | None] = field(default_factory=dict)
+    """By env id: the paper's B - A in the table's unit (``None`` where it has no number)."""
 
 
 @dataclass
@@ -149,11 +154,26 @@ def summarise(build: TableBuild) -> TableView:
         for block in dict.fromkeys(r.block for r in build.rows):
             if (a, block) in by_label and (b, block) in by_label:
                 ra, rb = by_label[(a, block)], by_label[(b, block)]
+                va, vb = (next(v for v in rows if v.row is r) for r in (ra, rb))
+                paper = {c.env_id: (vb.cells[c.env_id].paper - va.cells[c.env_id].paper
+                                    if vb.cells[c.env_id].paper is not None and va.cells[c.env_id].paper is not None
+                                    else None) for c in build.columns}
                 deltas.append(DeltaView(a, b, block, {c.env_id: paired_cells(build.cell(ra, c), build.cell(rb, c))
-                                                      for c in build.columns}))
+                                                      for c in build.columns}, paper))
     tests = ["success: Wilson 95% interval; PushT score: percentile bootstrap of the mean (2,000 resamples)",
              "delta: B - A on episodes paired by (training seed, evaluation seed), training seeds pooled; "
              "p: exact McNemar on the discordant pairs (success), paired sign-flip permutation (scores)",
              "group means and IQM over tasks: success rates, stratified bootstrap (episodes resampled within "
-             "each task, 2,000 resamples, seed 0)"]
+             "each task, 2,000 resamples, seed 0)",
+             f"MDE: the smallest |B - A| the delta's test detects at alpha {MDE_ALPHA} with power {MDE_POWER} over "
+             "the episodes run, at its observed discordance (exact McNemar; scores: the normal analogue of the "
+             "sign-flip test with the observed spread); episodes for the paper's delta: paired episodes per task "
+             f"that would detect the paper's own B - A at that discordance ({DEFAULT_DISCORDANCE} where none was "
+             "observed)"]
     return TableView(build, unit, rows, deltas, tests)
+
+
+def unit_scale(unit: str) -> float:
+    """Table units per unit of the paired tests (a success fraction, or a score): percent 100,
+    fraction 1, counts out of 20 trials 20."""
+    return {"fraction": 1.0, "count_of_20": 20.0}.get(unit, 100.0)

@@ -305,6 +305,28 @@ def test_dp_evaluation_is_the_same_whatever_the_global_torch_seed():
     assert torch.equal(after, torch.rand(1)), "the caller's generator is left as it was"
 
 
+def test_dp_episodes_do_not_depend_on_the_batch():
+    """Each episode draws DP's noise from its own generator, seeded by its evaluation seed: 1, 3 or 8
+    lockstep envs (each episode beside other episodes, or alone) give the same episodes."""
+    from h2r_eval.rollout import EvalSettings, evaluate
+
+    enc = encoders.make("oracle-state")
+    rng = np.random.default_rng(7)
+    eps = [{"features": rng.uniform(0, 512, size=(24, 5)).astype(np.float32),
+            "agent_pos": rng.uniform(0, 512, size=(24, 2)).astype(np.float32),
+            "actions": rng.uniform(-1, 1, size=(24, 2)).astype(np.float32)} for _ in range(3)]
+    actor = train("dp", eps, epochs=1, batch_size=16)
+    seeds = [100000 + i for i in range(8)]
+    runs = {}
+    for n_envs, workers in ((1, 1), (3, 1), (8, 1), (3, 2)):
+        settings = EvalSettings(cameras=("top",), image_size=32, max_episode_steps=20, n_envs=n_envs, workers=workers)
+        runs[n_envs, workers] = evaluate("h2r/PushT-PushT-v0", enc, actor, seeds, settings, progress=False).episodes
+    for other in ((3, 1), (8, 1), (3, 2)):  # ... and in two env worker processes
+        assert_same_episodes(runs[1, 1], runs[other])
+    runs[1] = runs[1, 1]
+    assert len({round(e["return"], 9) for e in runs[1]}) > 1  # the episodes differ from one another
+
+
 def test_a_non_finite_action_is_an_error_naming_the_policy_and_step():
     from h2r_eval.policies.base import Actor
     from h2r_eval.rollout import EvalSettings, NonFiniteActionError, evaluate

@@ -89,3 +89,37 @@ def test_missing_default_weights_are_refused_before_any_run(tmp_path, monkeypatc
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "h2r-eval pretrain --preset sim-mae-tiny" in err[0]
     assert "--encoders oracle-state,random-vit-tiny" in err[0] and not (tmp_path / "r").exists()
+
+
+def test_the_ladder_is_judged_by_its_order_and_its_top_pixel_rung():
+    from h2r_eval.probe import ProbeResult
+    from h2r_eval.validate import assess_ladder, ladder_encoders, ladder_markdown, rung_label
+
+    rungs = ladder_encoders("cortexbench")
+    assert rungs[0] == FLOOR and rungs[-1] == ORACLE and [rung_label(r) for r in rungs[1:4]] == [
+        "distilled@0.1", "distilled@0.3", "distilled@1"]
+    n = 50
+    successes = {FLOOR: (0, 10), rungs[1]: (5, 20), rungs[2]: (12, 30), rungs[3]: (25, 40), ORACLE: (50, 45)}
+    # nested successes: each rung succeeds on the episodes the one below did, and more
+    runs = {e: _run(e, {ASSEMBLY: [1] * a + [0] * (n - a), HAMMER: [1] * h + [0] * (n - h)})
+            for e, (a, h) in successes.items()}
+    probe = ProbeResult("cortexbench", "quick", r2={e: {ASSEMBLY: r, HAMMER: r} for e, r in
+                                                    zip(rungs, (0.0, 0.3, 0.5, 0.7, 0.99))},
+                        seconds={e: 1.0 for e in rungs})
+    v = assess_ladder("cortexbench", runs, rungs, policy="bc", preset="quick", probe=probe)
+    assert v.tau["pooled"] == pytest.approx(1.0) and v.tau[ASSEMBLY] == pytest.approx(1.0)
+    assert v.values["pooled"][rungs[3]] == pytest.approx(65 / 100)
+    assert (v.top_vs_floor.a_only, v.top_vs_floor.b_only) == (0, 55) and v.ranks
+    assert v.spearman[0] == pytest.approx(1.0)
+    assert [r.b_only for r in v.adjacent["pooled"]] == [15, 17, 23, 30]
+    text = ladder_markdown(v, "h2r-eval validate --ladder --suite cortexbench")
+    assert "**ranks pixel encoders**" in text and "| **pooled** | 10.0 | 25.0 | 42.0 | 65.0 | 95.0 |" in text
+    assert "Spearman ρ between probe R² and pooled success over the 5 encoders: 1.00" in text
+    # two rungs swapped: tau drops to 0.8 pooled; the top pixel rung no better than random: not ranked
+    swapped = dict(runs)
+    swapped[rungs[1]], swapped[rungs[2]] = runs[rungs[2]], runs[rungs[1]]
+    assert assess_ladder("cortexbench", swapped, rungs, policy="bc", preset="quick").tau["pooled"] == pytest.approx(0.8)
+    flat = dict(runs)
+    flat[rungs[3]] = runs[FLOOR]
+    v = assess_ladder("cortexbench", flat, rungs, policy="bc", preset="quick")
+    assert not v.ranks and "does not beat random at pooled p < 0.01" in ladder_markdown(v)
