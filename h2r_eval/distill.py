@@ -3,19 +3,24 @@
 The network of ``random-vit-tiny`` (the same timm ViT-tiny/16, the same seeded initialisation, input
 size, preprocessing and CLS feature) is trained by regression from a suite's expert-demo frames to
 each frame's task-frame state (:meth:`h2r_envs.core.H2REnv.task_frame` of the recorded privileged
-state: no velocities, rotations as ``q q^T``; standardised per task, one linear head per task on the
-CLS feature), then frozen. Trained longer, its features say more about the state, so the encoders
-built at a growing share ``F`` of one training budget make a ladder whose order is known before any
-rollout: ``random-vit-tiny`` (F = 0) < ``F = 0.1`` < ``0.3`` < ``1`` < ``oracle-state``.
+state: no velocities, rotations as ``q q^T``; the dimensions that vary, standardised per task; one
+linear head per task on the CLS feature, initialised by ridge regression on random-vit-tiny's own
+features), then frozen. Its first blocks stay random-vit-tiny's; the last
+:attr:`DistillRecipe.trainable_blocks` blocks and the final norm are trained (on this CPU a whole
+ViT trained from scratch on these frames did not decode the state better than random-vit-tiny's
+features within an hour: see docs/VALIDITY.md, Resolution). The frozen blocks' output tokens are
+computed once per frame, so a step costs the trained blocks only.
 
-Every fraction is a snapshot of one training run (one cosine schedule over the whole budget): the
-encoder at ``F`` is that run's network after ``round(F * steps)`` steps. The run is resumable (its
-state under ``$H2R_HOME/pretrain/<name>/``); a second call for a built fraction returns at once.
+``--fraction F`` is the encoder trained for that share of the budget (``round(F * steps)`` steps,
+with its own warm-up and cosine schedule); trained longer, its features say more about the state,
+so ``F = 0.1 < 0.3 < 1`` is a ladder whose order is known before any rollout, ``random-vit-tiny``
+its ``F = 0``. Each fraction's run is resumable (``$H2R_HOME/pretrain/<name>/f<F>/``); a second call
+for a built fraction returns at once.
 
-Frames come from demos of training seeds only: seeds ``0 .. n_demos - 1`` of the recipe without the
-probe's held-out seeds (:func:`h2r_eval.probe.probe_split` of the run preset's demos), recorded
-with the run preset's cameras, image size and the given env options -- never an evaluation seed
-(``100000 + i``). The card (``$H2R_HOME/cards/<name>.toml``) lists the suite and the seeds.
+Frames come from demos of training seeds only: seeds ``0 .. n_demos - 1`` less the probe's held-out
+seeds (:func:`h2r_eval.probe.probe_split` of the run preset's demos), recorded with the run preset's
+cameras, image size and the given env options -- never an evaluation seed (``100000 + i``). The card
+(``$H2R_HOME/cards/<name>.toml``) lists the suite and the seeds.
 """
 
 from __future__ import annotations
@@ -46,30 +51,32 @@ LADDER_FRACTIONS = (0.1, 0.3, 1.0)
 
 @dataclass(frozen=True)
 class DistillRecipe:
-    """How ``distilled-vit-tiny`` is made. Every field is written into its report and card."""
+    """How ``distilled-vit-tiny`` is made. Every field is written into its report."""
 
     base: str = "random-vit-tiny"
     """The built-in encoder whose network is trained (and whose initialisation it starts from)."""
     run_preset: str = "quick"
     """The run preset whose frames (image size, cameras, encoder input size) the encoder sees."""
-    n_demos: int = 40
-    """Demo seeds ``0 .. n_demos - 1`` per task, less the probe's held-out seeds."""
-    steps: int = 1000
+    n_demos: int = 200
+    """Demo seeds ``0 .. n_demos - 1`` per task, less the probe's held-out seeds (more placements of
+    the objects: 40 demos per task fit the training frames and generalised no better than random)."""
+    frame_stride: int = 3
+    """Every this many frames of an episode (neighbouring frames are near copies)."""
+    trainable_blocks: int = 4
+    """Transformer blocks trained, counted from the last (with the final norm); the others stay random."""
+    steps: int = 1500
     """Optimiser steps of the whole budget (``F = 1``)."""
-    batch_size: int = 64
+    batch_size: int = 128
     """Frames per step (drawn uniformly over every task and camera)."""
-    lr: float = 5e-4
-    """Peak learning rate (AdamW)."""
+    lr: float = 1e-3
+    """Peak learning rate (AdamW) of the trained blocks and the heads."""
     weight_decay: float = 0.05
     """AdamW weight decay."""
     warmup_steps: int = 50
-    """Linear warm-up before the cosine decay over ``steps``."""
-    shift: int = 4
-    """Random-shift augmentation: the encoder input is padded by this many pixels (edge values) and
-    cropped back at a random offset (0: none)."""
+    """Linear warm-up (at most a tenth of a run) before the cosine decay to 0."""
     seed: int = 0
-    """Seeds the heads, batches and shifts (the network starts from ``base``'s own seeded init)."""
-    save_every: int = 100
+    """Seeds the batches (the network starts from ``base``'s own seeded initialisation)."""
+    save_every: int = 200
     """Steps between resumable training-state saves."""
 
     def as_dict(self) -> dict[str, Any]:
@@ -78,7 +85,8 @@ class DistillRecipe:
 
 RECIPE = DistillRecipe()
 #: A recipe for tests: seconds, not minutes.
-SMOKE_RECIPE = DistillRecipe(run_preset="smoke", n_demos=3, steps=6, batch_size=8, warmup_steps=1, save_every=2)
+SMOKE_RECIPE = DistillRecipe(run_preset="smoke", n_demos=3, frame_stride=2, trainable_blocks=1, steps=10,
+                             batch_size=8, warmup_steps=1, save_every=2)
 
 
 def check_fraction(fraction: float) -> float:
@@ -93,7 +101,7 @@ def check_fraction(fraction: float) -> float:
 
 
 def run_name(suite: str, env_options: dict[str, Any] | None = None) -> str:
-    """The training run's name: ``distilled-vit-tiny-<suite>`` plus the env options' values."""
+    """``distilled-vit-tiny-<suite>`` plus the env options' values (``-delta`` for dense RLBench demos)."""
     return NAME + f"-{suite}" + "".join(f"-{v}" for _, v in sorted((env_options or {}).items()))
 
 
@@ -102,14 +110,22 @@ def encoder_name(suite: str, fraction: float, env_options: dict[str, Any] | None
     return f"{run_name(suite, env_options)}-f{check_fraction(fraction):g}"
 
 
-def snapshot_step(fraction: float, steps: int) -> int:
-    return max(1, int(round(fraction * steps)))
-
-
 # --- data --------------------------------------------------------------------------------------
+#: A task-frame quantity whose standard deviation over the frames is below this is left out of the
+#: targets: the quantities are metres, sin / cos, ``q q^T`` entries and openings in [0, 1], so 0.005
+#: is 5 mm or about half a degree; standardised, such a dimension would weigh as much as a position
+#: while holding only simulation jitter (a resting object's rotation varies by 1e-4).
+MIN_TARGET_STD = 0.005
+
+
+def varying_dims(y: np.ndarray) -> np.ndarray:
+    """The target dimensions of ``y`` ``(N, k)`` that vary by at least :data:`MIN_TARGET_STD`."""
+    return np.asarray(y).std(0) >= MIN_TARGET_STD
+
+
 @dataclass
 class TaskFrames:
-    """One task's distillation data: frames of every camera and the standardised targets."""
+    """One task's distillation data: frames of every camera and the task-frame targets."""
 
     env_id: str
     frames: list[np.ndarray]
@@ -124,9 +140,8 @@ class TaskFrames:
 
     def standardise(self) -> None:
         y = np.concatenate(self.targets)
-        std = y.std(0)
-        self.keep = std > 1e-4 * max(1.0, float(np.abs(y).max()))
-        self.mean, self.std = y.mean(0)[self.keep], std[self.keep]
+        self.keep = varying_dims(y)
+        self.mean, self.std = y.mean(0)[self.keep], y.std(0)[self.keep]
 
     def z(self, y: np.ndarray) -> np.ndarray:
         return ((y[:, self.keep] - self.mean) / self.std).astype(np.float32)
@@ -156,22 +171,19 @@ def distill_seeds(recipe: DistillRecipe, run_n_demos: int) -> list[int]:
 
 
 def load_frames(suite: str, recipe: DistillRecipe, *, env_options: dict[str, Any] | None = None,
-                progress: bool = True, workers: int = 1, heldout: bool = False) -> tuple[list[TaskFrames], int]:
-    """Record (or reuse) the demos and load their frames and targets, per task of ``suite``.
-
-    ``heldout=True`` loads the probe's held-out seeds instead (to report the heads' held-out R²).
+                progress: bool = True, workers: int = 1) -> tuple[list[TaskFrames], int]:
+    """Record (or reuse) the training demos and load their frames (every ``frame_stride``-th) and
+    targets, per task of ``suite``.
 
     Returns:
         The tasks' data and the encoder input size of the run preset.
     """
-    from h2r_eval.probe import probe_split
-
     store = DemoStore()
     out, sizes = [], set()
     for spec in suite_specs(suite):
         cameras, image_size, input_size, n_run = demo_plan(spec, recipe.run_preset)
         sizes.add(input_size)
-        seeds = sorted(probe_split(n_run)[1]) if heldout else distill_seeds(recipe, n_run)
+        seeds = distill_seeds(recipe, n_run)
         for s in seeds:
             if s >= EVAL_SEED_BASE:  # never: the evaluation seeds are what the encoder is judged on
                 raise ConfigError(f"seed {s} is an evaluation seed; distillation takes demo seeds only")
@@ -180,50 +192,92 @@ def load_frames(suite: str, recipe: DistillRecipe, *, env_options: dict[str, Any
         frames, targets = [], []
         for seed in seeds:
             ep = demos.episode(seed)
-            y = task_frame_targets(spec, ep.state)
+            y = task_frame_targets(spec, ep.state)[:: recipe.frame_stride]
             for cam in cameras:
-                frames.append(ep.pixels[cam])
+                frames.append(ep.pixels[cam][:: recipe.frame_stride])
                 targets.append(y)
         out.append(TaskFrames(spec.env_id, frames, targets, seeds))
     if len(sizes) != 1:
-        raise ConfigError(f"the tasks of {suite} use several encoder input sizes at {recipe.run_preset}: {sorted(sizes, key=str)}")
+        raise ConfigError(f"the tasks of {suite} use several encoder input sizes at {recipe.run_preset}: "
+                          f"{sorted(sizes, key=str)}")
     return out, sizes.pop()
 
 
 # --- training ----------------------------------------------------------------------------------
 class Distiller:
-    """The training run of one suite (and env options): network, heads, optimiser, resumable state."""
+    """One fraction's training run: the network's trained blocks, the heads, the optimiser, its state."""
 
-    def __init__(self, suite: str, recipe: DistillRecipe, tasks: list[TaskFrames], input_size: int,
-                 out_dir: Path):
+    def __init__(self, suite: str, recipe: DistillRecipe, tasks: list[TaskFrames], input_size: int, steps: int,
+                 out_dir: Path, *, progress: bool = True):
         from encoders.builtin import make_random
 
-        self.suite, self.recipe, self.tasks, self.out_dir = suite, recipe, tasks, Path(out_dir)
+        self.suite, self.recipe, self.tasks, self.steps, self.out_dir = suite, recipe, tasks, steps, Path(out_dir)
         self.encoder = make_random(recipe.base, input_size=input_size)
-        self.model = self.encoder.model.train().requires_grad_(True)
+        model = self.encoder.model
+        k = recipe.trainable_blocks
+        if not 1 <= k <= len(model.blocks):
+            raise ConfigError(f"trainable_blocks must be in 1..{len(model.blocks)}, got {k}")
+        self.frozen, self.trained = list(model.blocks[:-k]), list(model.blocks[-k:])
+        self.train_modules = torch.nn.ModuleList([*self.trained, model.norm]).train().requires_grad_(True)
         for t in tasks:
             t.standardise()
-        with torch.random.fork_rng(devices=[]):
-            torch.manual_seed(recipe.seed)
-            self.heads = torch.nn.ModuleList([torch.nn.Linear(self.encoder.dim, int(t.keep.sum())) for t in tasks])
-        params = list(self.model.parameters()) + list(self.heads.parameters())
+        # the frozen blocks' tokens of every frame, once: (task, episode-camera) -> (T, N, D)
+        self.tokens = [[self.prefix(f) for f in progress_bar(t.frames, desc=f"tokens {t.env_id}", enabled=progress)]
+                       for t in tasks]
+        self.heads = torch.nn.ModuleList([torch.nn.Linear(self.encoder.dim, int(t.keep.sum())) for t in tasks])
+        self.init_heads()
+        params = list(self.train_modules.parameters()) + list(self.heads.parameters())
         self.opt = torch.optim.AdamW(params, lr=recipe.lr, weight_decay=recipe.weight_decay)
-        # every (task, episode, camera) block of frames in one index: (block, row) per frame
-        self.blocks = [(ti, f, t.z(y)) for ti, t in enumerate(tasks) for f, y in zip(t.frames, t.targets)]
-        sizes = np.array([len(f) for _, f, _ in self.blocks])
-        self.starts = np.concatenate([[0], np.cumsum(sizes)])
+        self.x = [np.concatenate(tok) for tok in self.tokens]
+        self.y = [np.concatenate([t.z(v) for v in t.targets]) for t in tasks]
+        self.starts = np.concatenate([[0], np.cumsum([len(x) for x in self.x])])
         self.n_frames = int(self.starts[-1])
         self.step, self.losses = 0, []
         self.gen = torch.Generator().manual_seed(recipe.seed)
+
+    @torch.no_grad()
+    def prefix(self, frames: np.ndarray) -> np.ndarray:
+        """The frozen blocks' output tokens for uint8 frames (timm's ``forward_features`` up to them)."""
+        m, out = self.encoder.model, []
+        for i in range(0, len(frames), 128):
+            x = m.norm_pre(m.patch_drop(m._pos_embed(m.patch_embed(self.encoder.preprocess(frames[i:i + 128])))))
+            for block in self.frozen:
+                x = block(x)
+            out.append(x.numpy())
+        return np.concatenate(out)
+
+    def features(self, tokens: np.ndarray | torch.Tensor) -> torch.Tensor:
+        """The CLS feature (after the final norm) from frozen-block tokens."""
+        x = torch.as_tensor(tokens)
+        for block in self.trained:
+            x = block(x)
+        return self.encoder.model.norm(x)[:, 0]
+
+    @torch.no_grad()
+    def _all_features(self, tokens: np.ndarray) -> np.ndarray:
+        return np.concatenate([self.features(tokens[i:i + 512]).numpy() for i in range(0, len(tokens), 512)])
+
+    @torch.no_grad()
+    def init_heads(self) -> None:
+        """Each head as the ridge regression of its standardised targets on the initial features (so the
+        run starts from what random-vit-tiny's features already hold and training adds to it)."""
+        from h2r_eval.probe import ridge_fit
+
+        for ti, t in enumerate(self.tasks):
+            x = np.concatenate([self._all_features(tok) for tok in self.tokens[ti]]).astype(np.float64)
+            y = np.concatenate([t.z(v) for v in t.targets]).astype(np.float64)
+            w, b = ridge_fit(x, y, 1e-2 * len(x))
+            self.heads[ti].weight.copy_(torch.from_numpy(w.T.astype(np.float32)))
+            self.heads[ti].bias.copy_(torch.from_numpy(b.astype(np.float32)))
 
     @property
     def state_path(self) -> Path:
         return self.out_dir / "train_state.pt"
 
     def save_state(self) -> None:
-        state = {"model": self.model.state_dict(), "heads": self.heads.state_dict(), "optimizer": self.opt.state_dict(),
-                 "step": self.step, "losses": self.losses, "torch_rng": self.gen.get_state(),
-                 "recipe": json.dumps(self.recipe.as_dict())}
+        state = {"trained": self.train_modules.state_dict(), "heads": self.heads.state_dict(),
+                 "optimizer": self.opt.state_dict(), "step": self.step, "losses": self.losses,
+                 "torch_rng": self.gen.get_state(), "recipe": json.dumps(self.recipe.as_dict())}
         atomic_write(self.state_path, lambda f: torch.save(state, f))
 
     def load_state(self) -> bool:
@@ -232,7 +286,7 @@ class Distiller:
         state = torch.load(self.state_path, map_location="cpu", weights_only=True)
         if json.loads(state["recipe"]) != self.recipe.as_dict():
             raise ConfigError(f"{self.state_path} was made with another recipe; move it away to start again")
-        self.model.load_state_dict(state["model"])
+        self.train_modules.load_state_dict(state["trained"])
         self.heads.load_state_dict(state["heads"])
         self.opt.load_state_dict(state["optimizer"])
         self.step, self.losses = int(state["step"]), list(state["losses"])
@@ -240,35 +294,24 @@ class Distiller:
         return True
 
     def lr_at(self, step: int) -> float:
+        """Linear warm-up, then a cosine decay to 0 over this run's steps."""
         r = self.recipe
-        if step < r.warmup_steps:
-            return r.lr * (step + 1) / r.warmup_steps
-        progress = (step - r.warmup_steps) / max(1, r.steps - r.warmup_steps)
+        warmup = max(1, min(r.warmup_steps, self.steps // 10))
+        if step < warmup:
+            return r.lr * (step + 1) / warmup
+        progress = (step - warmup) / max(1, self.steps - warmup)
         return r.lr * 0.5 * (1 + math.cos(math.pi * min(1.0, progress)))
-
-    def _inputs(self, frames: np.ndarray, *, augment: bool) -> torch.Tensor:
-        x = self.encoder.preprocess_float(torch.from_numpy(np.ascontiguousarray(frames)).permute(0, 3, 1, 2).float() / 255.0)
-        pad = self.recipe.shift if augment else 0
-        if not pad:
-            return x
-        s = x.shape[-1]
-        padded = F.pad(x, (pad, pad, pad, pad), mode="replicate")
-        offsets = torch.randint(0, 2 * pad + 1, (len(x), 2), generator=self.gen)
-        return torch.stack([padded[i, :, dy:dy + s, dx:dx + s] for i, (dy, dx) in enumerate(offsets.tolist())])
 
     def train_step(self) -> float:
         for group in self.opt.param_groups:
             group["lr"] = self.lr_at(self.step)
         rows = torch.randint(0, self.n_frames, (self.recipe.batch_size,), generator=self.gen).numpy()
-        rows.sort()
-        block = np.searchsorted(self.starts, rows, side="right") - 1
-        frames = np.stack([self.blocks[b][1][r - self.starts[b]] for b, r in zip(block, rows)])
-        feats = self.model.forward_features(self._inputs(frames, augment=True))[:, 0]
-        loss = feats.new_zeros(())
-        for ti in sorted({self.blocks[b][0] for b in block}):
-            sel = [i for i, b in enumerate(block) if self.blocks[b][0] == ti]
-            y = torch.from_numpy(np.stack([self.blocks[block[i]][2][rows[i] - self.starts[block[i]]] for i in sel]))
-            loss = loss + F.mse_loss(self.heads[ti](feats[sel]), y, reduction="sum") / y.shape[1]
+        task_of = np.searchsorted(self.starts, rows, side="right") - 1
+        loss = torch.zeros(())
+        for ti in np.unique(task_of):
+            r = rows[task_of == ti] - self.starts[ti]
+            y = torch.from_numpy(self.y[ti][r])
+            loss = loss + F.mse_loss(self.heads[ti](self.features(self.x[ti][r])), y, reduction="sum") / y.shape[1]
         loss = loss / len(rows)
         self.opt.zero_grad()
         loss.backward()
@@ -277,24 +320,8 @@ class Distiller:
         self.losses.append(float(loss.detach()))
         return self.losses[-1]
 
-    @torch.no_grad()
-    def r2(self, tasks: list[TaskFrames]) -> dict[str, float]:
-        """Per task, the heads' R² (mean over target dimensions) on ``tasks``' frames, standardised
-        with this run's statistics."""
-        self.model.eval()
-        out = {}
-        for ti, (mine, t) in enumerate(zip(self.tasks, tasks)):
-            pred, true = [], []
-            for f, y in zip(t.frames, t.targets):
-                for i in range(0, len(f), 128):
-                    pred.append(self.heads[ti](self.model.forward_features(self._inputs(f[i:i + 128], augment=False))[:, 0]).numpy())
-                true.append(mine.z(y))
-            out[t.env_id] = r2_score(np.concatenate(true), np.concatenate(pred))
-        self.model.train()
-        return out
-
     def encoder_weights(self) -> dict[str, torch.Tensor]:
-        return {k: v.detach().clone().contiguous() for k, v in self.model.state_dict().items()}
+        return {k: v.detach().clone().contiguous() for k, v in self.encoder.model.state_dict().items()}
 
 
 def r2_score(y: np.ndarray, pred: np.ndarray) -> float:
@@ -306,45 +333,6 @@ def r2_score(y: np.ndarray, pred: np.ndarray) -> float:
 
 
 # --- outputs -----------------------------------------------------------------------------------
-def _write_encoder(name: str, weights: dict[str, torch.Tensor], *, suite: str, fraction: float, step: int,
-                   recipe: DistillRecipe, input_size: int, tasks: list[TaskFrames], env_options: dict,
-                   report: dict[str, Any]) -> Path:
-    """The encoder's weights (``$H2R_HOME/weights/<name>.safetensors``), card and report."""
-    from safetensors.torch import save
-
-    from encoders.cards import local_cards_dir
-    from encoders.checkpoints import record_sha256
-
-    weights_path = h2r_home() / "weights" / f"{name}.safetensors"
-    atomic_write(weights_path, lambda f: f.write(save(weights)))
-    digest = record_sha256(weights_path)
-    seeds = "; ".join(f"{t.env_id} seeds {_ranges(t.seeds)}" for t in tasks)
-    options = "".join(f" --env-option {k}={v}" for k, v in sorted(env_options.items()))
-    command = f"h2r-eval pretrain --preset {NAME} --suite {suite} --fraction {fraction:g}{options}"
-    card = "\n".join([
-        f'name = "{name}"',
-        f"description = {json.dumps(f'positive control: random-vit-tiny distilled to the {suite} task-frame state for {fraction:g} of the budget ({step} of {recipe.steps} steps), frozen')}",
-        'architecture = "timm:vit_tiny_patch16_224"',
-        'format = "timm"',
-        f'weights_file = "{name}.safetensors"',
-        f"source = {json.dumps('built locally by `' + command + '`')}",
-        f"build_command = {json.dumps(command)}",
-        f'sha256 = "{digest}"',
-        f"input_size = {input_size}",
-        'pooling = "cls"',
-        f"pretraining = {json.dumps(f'regression to the task-frame state of suite {suite} from demo frames of training seeds only ({seeds}; {recipe.run_preset} preset frames{options}); never an evaluation seed')}",
-        "",
-        "[arch_kwargs]",
-        f"img_size = {input_size}",
-        "",
-    ])
-    card_path = local_cards_dir() / f"{name}.toml"
-    atomic_write_text(card_path, card)
-    report.update(card=str(card_path), weights=str(weights_path), sha256=digest)
-    atomic_write_json(h2r_home() / "pretrain" / run_name(suite, env_options) / f"report-f{fraction:g}.json", report)
-    return card_path
-
-
 def _ranges(seeds: list[int]) -> str:
     """``0-11,15-39``."""
     out, start = [], None
@@ -357,35 +345,68 @@ def _ranges(seeds: list[int]) -> str:
     return ",".join(out)
 
 
-def _snapshot(run: Distiller, fraction: float, heldout: list[TaskFrames], env_options: dict, input_size: int,
-              train_seconds: float) -> dict[str, Any]:
-    """Write the encoder as it is now (fraction ``fraction``) and return its report."""
-    name = encoder_name(run.suite, fraction, env_options)
-    r2_held = run.r2(heldout)
-    report = {"name": name, "suite": run.suite, "fraction": fraction, "step": run.step, "recipe": run.recipe.as_dict(),
-              "env_options": env_options, "input_size": input_size, "frames": run.n_frames,
-              "demo_seeds": {t.env_id: t.seeds for t in run.tasks}, "heldout_seeds": {t.env_id: t.seeds for t in heldout},
-              "targets": {t.env_id: int(t.keep.sum()) for t in run.tasks},
-              "loss_first": run.losses[0] if run.losses else None,
-              "loss_last_mean": float(np.mean(run.losses[-20:])) if run.losses else None,
-              "heldout_r2": r2_held, "heldout_r2_mean": float(np.mean(list(r2_held.values()))),
-              "train_seconds": round(train_seconds, 1)}
-    _write_encoder(name, run.encoder_weights(), suite=run.suite, fraction=fraction, step=run.step, recipe=run.recipe,
-                   input_size=input_size, tasks=run.tasks, env_options=env_options, report=report)
-    return report
+def _write_encoder(run: Distiller, name: str, fraction: float, env_options: dict, input_size: int) -> dict[str, str]:
+    """The encoder's weights (``$H2R_HOME/weights/<name>.safetensors``) and card; returns their paths and sha256."""
+    from safetensors.torch import save
+
+    from encoders.cards import local_cards_dir
+    from encoders.checkpoints import record_sha256
+
+    recipe, suite = run.recipe, run.suite
+    weights_path = h2r_home() / "weights" / f"{name}.safetensors"
+    weights = run.encoder_weights()
+    atomic_write(weights_path, lambda f: f.write(save(weights)))
+    digest = record_sha256(weights_path)
+    seeds = "; ".join(f"{t.env_id} seeds {_ranges(t.seeds)}" for t in run.tasks)
+    options = "".join(f" --env-option {k}={v}" for k, v in sorted(env_options.items()))
+    command = f"h2r-eval pretrain --preset {NAME} --suite {suite} --fraction {fraction:g}{options}"
+    description = (f"positive control: random-vit-tiny with its last {recipe.trainable_blocks} blocks distilled to "
+                   f"the {suite} task-frame state for {fraction:g} of the budget ({run.step} of {recipe.steps} "
+                   "steps), frozen")
+    pretraining = (f"regression to the task-frame state of suite {suite} from demo frames of training seeds only "
+                   f"({seeds}; every {recipe.frame_stride}th frame; {recipe.run_preset} preset frames{options}); "
+                   "never an evaluation seed")
+    card = "\n".join([
+        f'name = "{name}"', f"description = {json.dumps(description)}", 'architecture = "timm:vit_tiny_patch16_224"',
+        'format = "timm"', f'weights_file = "{name}.safetensors"',
+        f"source = {json.dumps('built locally by `' + command + '`')}", f"build_command = {json.dumps(command)}",
+        f'sha256 = "{digest}"', f"input_size = {input_size}", 'pooling = "cls"',
+        f"pretraining = {json.dumps(pretraining)}",
+        "", "[arch_kwargs]", f"img_size = {input_size}", ""])
+    card_path = local_cards_dir() / f"{name}.toml"
+    atomic_write_text(card_path, card)
+    return {"card": str(card_path), "weights": str(weights_path), "sha256": digest}
+
+
+def heldout_r2(name: str, suite: str, recipe: DistillRecipe, env_options: dict) -> dict[str, float]:
+    """Per task, the probe's R² of encoder ``name`` (:func:`h2r_eval.probe.ridge_r2`, fit on the run preset's
+    fit seeds, scored on its held-out seeds): what ``h2r-eval probe`` reports, from the frames directly."""
+    import encoders
+    from h2r_eval.probe import probe_split, ridge_r2
+
+    enc, store, out = encoders.make(name), DemoStore(), {}
+    for spec in suite_specs(suite):
+        cameras, image_size, _, n_run = demo_plan(spec, recipe.run_preset)
+        fit, held = probe_split(n_run)
+        demos, _ = store.record(spec.env_id, fit + held, cameras=cameras, image_size=image_size,
+                                env_options=env_options, progress=False)
+        feats, ys = {}, {}
+        for s in fit + held:
+            ep = demos.episode(s)
+            feats[s] = np.concatenate([enc.encode(ep.pixels[c]).numpy() for c in cameras], axis=-1)
+            ys[s] = task_frame_targets(spec, ep.state)
+        out[spec.env_id] = ridge_r2([feats[s] for s in fit], [ys[s] for s in fit],
+                                    np.concatenate([feats[s] for s in held]), np.concatenate([ys[s] for s in held]))
+    return out
 
 
 def distill(suite: str, fraction: float = 1.0, *, recipe: DistillRecipe = RECIPE, env_options: dict | None = None,
             progress: bool = True, workers: int = 1, log=None) -> dict[str, Any]:
     """Build (or return) ``distilled-vit-tiny`` for ``suite`` at ``fraction`` of the budget.
 
-    The run's snapshots at the ladder's fractions are written as it passes them, so building ``1``
-    also builds ``0.1`` and ``0.3``. A fraction the saved run has already passed without a snapshot
-    is rebuilt by replaying the run from the start up to it (the same steps: the same weights).
-
     Returns:
-        The report of that fraction: ``name``, ``card``, ``weights``, held-out R² per task, losses, timings;
-        ``cached`` when it was built before.
+        The report of that fraction: ``name``, ``card``, ``weights``, the probe's held-out R² per task,
+        losses, timings; ``cached`` when it was built before.
     """
     from encoders.cards import local_cards_dir
 
@@ -394,42 +415,47 @@ def distill(suite: str, fraction: float = 1.0, *, recipe: DistillRecipe = RECIPE
     log = log or (lambda text: print(text, flush=True))
     suite_specs(suite)  # an unknown suite is refused before any work
     name = encoder_name(suite, fraction, env_options)
-    out_dir = h2r_home() / "pretrain" / run_name(suite, env_options)
-    report_path = out_dir / f"report-f{fraction:g}.json"
+    out_dir = h2r_home() / "pretrain" / run_name(suite, env_options) / f"f{fraction:g}"
+    report_path = out_dir / "report.json"
     if report_path.is_file() and (h2r_home() / "weights" / f"{name}.safetensors").is_file() \
             and (local_cards_dir() / f"{name}.toml").is_file():
-        return {**json.loads(report_path.read_text()), "cached": True}
+        report = json.loads(report_path.read_text())
+        if report.get("recipe") != recipe.as_dict():
+            raise ConfigError(f"{name} was built with another recipe ({report_path}); move "
+                              f"{report_path.parent} away to build it again")
+        return {**report, "cached": True}
     t0 = time.perf_counter()
     tasks, input_size = load_frames(suite, recipe, env_options=env_options, progress=progress, workers=workers)
-    heldout, _ = load_frames(suite, recipe, env_options=env_options, progress=progress, workers=workers, heldout=True)
-    run = Distiller(suite, recipe, tasks, input_size, out_dir)
-    target = snapshot_step(fraction, recipe.steps)
-    resumed, persist = run.load_state(), True
-    if run.step > target:  # this fraction was passed without a snapshot: replay from the start, in memory
-        log(f"[distill] the saved run is at step {run.step}; replaying steps 1-{target} for fraction {fraction:g}")
-        run = Distiller(suite, recipe, tasks, input_size, out_dir)
-        resumed, persist = False, False
-    snapshots = {snapshot_step(f, recipe.steps): f for f in (*LADDER_FRACTIONS, fraction)}
-    snapshots[target] = fraction
-    log(f"[distill] {NAME} on {suite}: {run.n_frames} frames of {sum(len(t.seeds) for t in tasks)} demos, "
-        f"step {run.step} -> {target} of {recipe.steps}" + (" (resumed)" if resumed else ""))
-    reports: dict[float, dict] = {}
-    bar = progress_bar(total=target, initial=run.step, desc=f"distill {suite}", unit="step", enabled=progress, leave=True)
+    steps = max(1, int(round(fraction * recipe.steps)))
+    run = Distiller(suite, recipe, tasks, input_size, steps, out_dir, progress=progress)
+    resumed = run.load_state()
+    log(f"[distill] {name}: {run.n_frames} frames of {sum(len(t.seeds) for t in tasks)} demos, "
+        f"step {run.step} -> {steps}" + (" (resumed)" if resumed else ""))
+    bar = progress_bar(total=steps, initial=run.step, desc=f"distill {name}", unit="step", enabled=progress, leave=True)
     t_train = last_line = time.perf_counter()
-    while run.step < target:
+    while run.step < steps:
         loss = run.train_step()
         bar.update(1)
         bar.set_postfix(loss=f"{loss:.4f}")
-        if progress and bar.disable and time.perf_counter() - last_line > 60:  # not a terminal: a line a minute
-            log(f"[distill] step {run.step}/{target}, loss {np.mean(run.losses[-20:]):.4f}")
+        if progress and bar.disable and time.perf_counter() - last_line > 30:  # not a terminal: a line now and then
+            log(f"[distill] {name}: step {run.step}/{steps}, loss {np.mean(run.losses[-20:]):.4f}")
             last_line = time.perf_counter()
-        if run.step in snapshots:
-            f = snapshots[run.step]
-            reports[f] = _snapshot(run, f, heldout, env_options, input_size, time.perf_counter() - t_train)
-            log(f"[distill] {reports[f]['name']}: step {run.step}, held-out R² {reports[f]['heldout_r2_mean']:.3f}")
-        if persist and (run.step % recipe.save_every == 0 or run.step == target):
+        if run.step % recipe.save_every == 0 or run.step == steps:
             run.save_state()
     bar.close()
-    if fraction not in reports:  # the saved run stopped exactly here (its card was removed since)
-        reports[fraction] = _snapshot(run, fraction, heldout, env_options, input_size, 0.0)
-    return {**reports[fraction], "wall_seconds": round(time.perf_counter() - t0, 1)}
+    train_s = time.perf_counter() - t_train
+    report = {"name": name, "suite": suite, "fraction": fraction, "step": run.step, "recipe": recipe.as_dict(),
+              "env_options": env_options, "input_size": input_size, "frames": run.n_frames,
+              "demo_seeds": {t.env_id: t.seeds for t in tasks},
+              "targets": {t.env_id: int(t.keep.sum()) for t in tasks},
+              "loss_first": run.losses[0] if run.losses else None,
+              "loss_last_mean": float(np.mean(run.losses[-20:])) if run.losses else None,
+              "train_seconds": round(train_s, 1)}
+    report.update(_write_encoder(run, name, fraction, env_options, input_size))
+    report["heldout_r2"] = heldout_r2(name, suite, recipe, env_options)
+    report["heldout_r2_mean"] = float(np.mean(list(report["heldout_r2"].values())))
+    report["wall_seconds"] = round(time.perf_counter() - t0, 1)
+    atomic_write_json(report_path, report)
+    log(f"[distill] {name}: {run.step} steps in {train_s:.0f} s, probe R² on held-out demo seeds "
+        f"{report['heldout_r2_mean']:.3f}")
+    return report

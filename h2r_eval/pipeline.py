@@ -67,6 +67,12 @@ class RunRequest:
     demos: str = EXPERT
     """Where the training demos come from: ``expert`` (recorded by the task's expert) or
     ``FORMAT:PATH``, a file imported into the demo store (``robomimic:low_dim.hdf5``; one task)."""
+    until_decided: bool = False
+    """Sequential evaluation (:mod:`h2r_eval.sequential`): cells may stop before the preset's episodes;
+    part of the configuration, so such a run never shares a result file with a fixed-length one."""
+    eval_limit: int | None = None
+    """Evaluate only each cell's first this many evaluation seeds now, keeping the cell partial (and its
+    trained policy) for a later call (what :func:`h2r_eval.sequential.run_until_decided` steps)."""
     source: dict[str, Any] | None = field(default=None, init=False, repr=False)
     """Set by :meth:`validate`: what the imported file is (``None`` for expert demos)."""
 
@@ -223,6 +229,7 @@ class Run:
             # only for imported demos, so that expert runs keep their ids: the file by its content
             **({"demo_source": {k: f"{r.source['format']}:{r.source['sha256']}" for k in by_task}}
                if r.source is not None else {}),
+            **({"until_decided": True} if r.until_decided else {}),
         }
 
     # --- the steps ---------------------------------------------------------------------------------
@@ -288,12 +295,14 @@ class Run:
                                on_checkpoint=on_checkpoint if self.request.eval_every else None)
         return self.policy.train(episodes, plan.policy_config, seed, context), checkpoints
 
-    def evaluate(self, plan: TaskPlan, actor: Actor, seed: int, *, finished=None, on_episode=None, desc=None):
+    def evaluate(self, plan: TaskPlan, actor: Actor, seed: int, *, seeds=None, finished=None, on_episode=None,
+                 desc=None):
         r = self.request
         settings = EvalSettings(cameras=plan.cameras, image_size=plan.preset.image_size, lighting=r.lighting,
                                 max_episode_steps=plan.preset.max_episode_steps, end_on_success=r.end_on_success,
                                 n_envs=plan.preset.n_envs, env_options=dict(r.env_options), workers=r.workers)
-        return evaluate(plan.spec.env_id, self.encoder, actor, plan.eval_seeds, settings, finished=finished,
+        return evaluate(plan.spec.env_id, self.encoder, actor, plan.eval_seeds if seeds is None else seeds, settings,
+                        finished=finished,
                         on_episode=on_episode, progress=r.progress, desc=desc or f"eval {plan.spec.task} seed {seed}")
 
     def run_cell(self, plan: TaskPlan, episodes: list[dict], n_demos: int, seed: int) -> None:
@@ -317,9 +326,16 @@ class Run:
             self.record.add_cell(env_id, seed, cell)
             self.record.save()
         t1 = time.perf_counter()
-        result = self.evaluate(plan, actor, seed, finished={e["seed"]: e for e in cell["episodes"]},
+        limit = self.request.eval_limit
+        seeds = plan.eval_seeds if limit is None else plan.eval_seeds[:limit]
+        result = self.evaluate(plan, actor, seed, seeds=seeds, finished={e["seed"]: e for e in cell["episodes"]},
                                on_episode=lambda e: self.record.add_episode(env_id, seed, e))
         t2 = time.perf_counter()
+        if len(seeds) < len(plan.eval_seeds):  # a sequential look: the cell stays partial, its policy kept
+            cell["episodes"] = result.episodes
+            self.record.time(train_s=t1 - t0, eval_s=t2 - t1)
+            self.record.save()
+            return
         cell.update(success_rate=_rate(result.episodes), episodes=result.episodes,
                     timings={"train_s": round(t1 - t0, 3), "eval_s": round(t2 - t1, 3), **result.timings.as_dict()})
         cell.pop("partial")
@@ -330,7 +346,12 @@ class Run:
         self.record.count(eval_frames_encoded=result.frames_encoded)
         self.record.time(train_s=t1 - t0, eval_s=t2 - t1)
         self.record.save()
+        self.drop_policy(plan, seed)
+
+    def drop_policy(self, plan: TaskPlan, seed: int) -> None:
+        """Remove a finished cell's kept policy (unless ``--save-policies`` asked to keep it)."""
         if self.request.save_policies is None:
+            policy_dir = self.policy_dir(plan, seed)
             shutil.rmtree(policy_dir, ignore_errors=True)
             if policy_dir.parent.is_dir() and not any(policy_dir.parent.iterdir()):
                 policy_dir.parent.rmdir()
@@ -370,5 +391,23 @@ def run(request: RunRequest) -> RunRecord:
     job.record.data["complete"] = all(job.record.has(p.spec.env_id, s) for p in job.plans for s in seeds)
     job.record.time(total_s=time.perf_counter() - t_start)
     job.record.note_peak_rss()
+    job.record.save()
+    return job.record
+
+
+def close_early(request: RunRequest, note: dict[str, Any]) -> RunRecord:
+    """Finish a sequential run's partial cells with the episodes they have (``stopped_early``: ``note``)
+    and drop their kept policies."""
+    job = Run(request)
+    for plan in job.plans:
+        for seed in request.seeds():
+            cell = job.record.cell(plan.spec.env_id, seed)
+            if cell is None or not cell.get("partial"):
+                continue
+            cell.pop("partial")
+            cell.update(success_rate=_rate(cell["episodes"]),
+                        stopped_early={**note, "episodes": len(cell["episodes"]), "of": len(plan.eval_seeds)})
+            job.drop_policy(plan, seed)
+    job.record.data["complete"] = all(job.record.has(p.spec.env_id, s) for p in job.plans for s in request.seeds())
     job.record.save()
     return job.record

@@ -3,8 +3,8 @@
 Per task, a ridge regression from an encoder's cached demo features (the pooled features a policy
 reads, every camera concatenated) to the frame's task-frame state (:meth:`h2r_envs.core.H2REnv.task_frame`
 of the recorded privileged state), fit on the preset's demo seeds less the held-out ones
-(:func:`probe_split`) and scored as R² (the mean over standardised target dimensions) on the held-out
-demo seeds -- never on evaluation seeds. The ridge penalty is chosen by leave-episodes-out
+(:func:`probe_split`) and scored as R² (the mean over the standardised target dimensions that vary,
+:func:`h2r_eval.distill.varying_dims`) on the held-out demo seeds -- never on evaluation seeds. The ridge penalty is chosen by leave-episodes-out
 cross-validation on the fit seeds. Once features are cached this takes seconds per encoder; it reads
 the feature cache only (``--encode`` computes what is missing first).
 
@@ -83,11 +83,12 @@ def ridge_r2(x_fit: list[np.ndarray], y_fit: list[np.ndarray], x_test: np.ndarra
     """Held-out R² of a ridge probe fit on episodes ``x_fit`` / ``y_fit`` (lists, one array per episode),
     its penalty chosen by leave-episodes-out cross-validation; features and targets standardised on
     the fit frames."""
-    from h2r_eval.distill import r2_score
+    from h2r_eval.distill import r2_score, varying_dims
 
     xf, yf = np.concatenate(x_fit).astype(np.float64), np.concatenate(y_fit).astype(np.float64)
     xs, kx = _standardise(xf, xf)
-    ys, ky = _standardise(yf, yf)
+    ky = varying_dims(yf)  # as distillation: quantities that vary by more than simulation jitter
+    ys = (yf[:, ky] - yf.mean(0)[ky]) / yf.std(0)[ky]
     if not kx.any() or not ky.any():
         return float("nan")
     sizes = np.cumsum([0] + [len(a) for a in x_fit])
@@ -136,7 +137,6 @@ def probe(encoder_names: list[str], suite: str, *, preset, tasks: list[str] | No
             names the command that makes it), or a preset with fewer than two demos.
     """
     import encoders
-
     from h2r_eval.distill import task_frame_targets
     from h2r_eval.features import FeatureCache
 
@@ -153,7 +153,8 @@ def probe(encoder_names: list[str], suite: str, *, preset, tasks: list[str] | No
     for spec in specs:
         p = preset.for_task(spec)
         if p.n_demos < 2:
-            raise ConfigError(f"the probe needs at least 2 demos per task; preset {preset.name} has {p.n_demos} for {spec.task}")
+            raise ConfigError(f"the probe needs at least 2 demos per task; preset {preset.name} has {p.n_demos} "
+                              f"for {spec.task}")
         cams = tuple(cameras or p.cameras or spec.default_cameras)
         plans.append((spec, p, cams, _demo_set(spec, p, cams, env_options, encode, progress, command)))
     result = ProbeResult(suite, preset.name)

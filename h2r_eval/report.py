@@ -132,12 +132,15 @@ def markdown_table(runs: list[dict[str, Any]], marked: set[str] = frozenset()) -
     return "\n".join(lines)
 
 
-def paired_episodes(run: dict[str, Any], env_id: str) -> dict[tuple[int, int], dict[str, Any]]:
-    """A run's finished episodes of one task by (training seed, evaluation seed): what pairs with another run."""
-    return {(int(seed), e["seed"]): e for seed, cell in finished_cells(run, env_id).items() for e in cell["episodes"]}
+def paired_episodes(run: dict[str, Any], env_id: str, *,
+                    partial: bool = False) -> dict[tuple[int, int], dict[str, Any]]:
+    """A run's finished episodes of one task by (training seed, evaluation seed): what pairs with another run
+    (``partial``: the episodes of unfinished cells too)."""
+    cells = run["results"].get(env_id, {}) if partial else finished_cells(run, env_id)
+    return {(int(seed), e["seed"]): e for seed, cell in cells.items() for e in cell["episodes"]}
 
 
-def paired_comparison(a: dict[str, Any], b: dict[str, Any]) -> dict[str, PairedResult | None]:
+def paired_comparison(a: dict[str, Any], b: dict[str, Any], *, partial: bool = False) -> dict[str, PairedResult | None]:
     """B - A per shared task and ``"pooled"`` over them, on the episodes both runs ran.
 
     Success is compared by exact McNemar on the discordant pairs; pooled, every task's pairs count
@@ -150,7 +153,7 @@ def paired_comparison(a: dict[str, Any], b: dict[str, Any]) -> dict[str, PairedR
     out: dict[str, PairedResult | None] = {}
     pooled_a, pooled_b = [], []
     for t in tasks:
-        va, vb = paired_values(paired_episodes(a, t), paired_episodes(b, t),
+        va, vb = paired_values(paired_episodes(a, t, partial=partial), paired_episodes(b, t, partial=partial),
                                metric=get_spec(t).metrics[0].name if by_metric else None)
         if not va:
             out[t] = None

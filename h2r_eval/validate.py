@@ -269,12 +269,32 @@ class LadderResult:
     wall_s: dict[str, float] = field(default_factory=dict)
     n_eval: int = 0
     probe_seconds: dict[str, float] = field(default_factory=dict)
+    sequential: list[tuple[int, int, Any]] = field(default_factory=list)
+    """Per adjacent pair of rungs: ``(episodes per cell at the stop, of, decision)`` of ``--until-decided``
+    replayed on the episodes run (:func:`h2r_eval.sequential.replay`)."""
 
     @property
     def ranks(self) -> bool:
         top = self.top_vs_floor
         return (self.tau.get("pooled", float("nan")) >= LADDER_TAU and top is not None and top.difference > 0
                 and top.p_value < LADDER_ALPHA)
+
+
+def _replay(lo: dict[str, Any], hi: dict[str, Any], env_ids: list[str]) -> tuple[int, int, Any]:
+    """``--until-decided`` replayed on two runs' shared episodes: cells interleaved, each in seed order."""
+    from h2r_eval.report import paired_episodes
+    from h2r_eval.sequential import replay
+
+    cells = []
+    for t in env_ids:
+        a, b = paired_episodes(lo, t), paired_episodes(hi, t)
+        for train_seed in sorted({k[0] for k in a} & {k[0] for k in b}):
+            keys = sorted(k for k in set(a) & set(b) if k[0] == train_seed)
+            cells.append([(bool(a[k]["success"]), bool(b[k]["success"])) for k in keys])
+    n = min((len(c) for c in cells), default=0)
+    pairs = [c[i] for i in range(n) for c in cells]
+    k, decision = replay(pairs, cells=max(1, len(cells)))
+    return k, n, decision
 
 
 def _kendall(values: list[float]) -> float:
@@ -312,7 +332,9 @@ def assess_ladder(suite: str, runs: dict[str, dict[str, Any]], rungs: list[str],
     top = paired_comparison(runs[rungs[0]], runs[rungs[-2]]).get("pooled")
     out = LadderResult(suite, policy, preset, list(rungs), extra, values, outcomes, adjacent, tau, top,
                        wall_s={e: float(r.get("timings", {}).get("total_s", 0.0)) for e, r in runs.items()},
-                       n_eval=max((len(s) for r in runs.values() for s in r["config"]["eval_seeds"].values()), default=0))
+                       n_eval=max((len(s) for r in runs.values() for s in r["config"]["eval_seeds"].values()),
+                                  default=0))
+    out.sequential = [_replay(runs[lo], runs[hi], env_ids) for lo, hi in zip(rungs, rungs[1:])]
     if probe is not None:
         out.probe_r2 = {e: probe.mean(e) for e in probe.r2}
         out.probe_seconds = dict(probe.seconds)
@@ -345,7 +367,8 @@ def ladder_markdown(v: LadderResult, command: str | None = None) -> str:
     lines += ["", f"Known order: {' < '.join(rung_label(e) for e in v.rungs)}. Paired p: exact McNemar "
               "(scores: sign-flip) of each rung against the one below it; the sign is the direction of the difference. "
               f"{rung_label(v.rungs[-2])} vs {rung_label(v.rungs[0])} pooled: "
-              f"{'–' if top is None else f'{100 * top.difference:+.1f} points (p {top.p_value:.2g}), MDE {mde_text(top)}'}."]
+              + ("–" if top is None else f"{100 * top.difference:+.1f} points (p {top.p_value:.2g}), MDE {mde_text(top)}")
+              + "."]
     if v.probe_r2:
         probe = ", ".join(f"{rung_label(e)} {v.probe_r2[e]:.3f}" for e in encoders if e in v.probe_r2)
         secs = ", ".join(f"{rung_label(e)} {v.probe_seconds[e]:.1f} s" for e in encoders if e in v.probe_seconds)
@@ -355,6 +378,16 @@ def ladder_markdown(v: LadderResult, command: str | None = None) -> str:
                      f"Probe time per encoder: {secs}.")
     walls = ", ".join(f"{rung_label(e)} {v.wall_s[e] / 60:.1f} min" for e in encoders if e in v.wall_s)
     lines.append(f"Wall time per encoder: {walls}.")
+    if v.sequential:
+        stops = "; ".join(f"{rung_label(hi)} vs {rung_label(lo)} after {k} of {n} "
+                          f"({'decided' if d.decided else 'not decided'})"
+                          for (lo, hi), (k, n, d) in zip(zip(v.rungs, v.rungs[1:]), v.sequential))
+        run_eps = sum(n for _, n, _ in v.sequential)
+        saved = sum(n - k for k, n, _ in v.sequential)
+        lines.append(f"`--until-decided` (mixture SPRT at α 0.01, a look every 5 episodes per cell), replayed on these "
+                     f"episodes in seed order, would have stopped each adjacent comparison at: {stops} episodes per "
+                     f"cell; {saved} of {run_eps} episodes per cell and run saved "
+                     f"({100 * saved / max(1, run_eps):.0f}%).")
     reasons = []
     if not v.tau.get("pooled", float("nan")) >= LADDER_TAU:
         reasons.append(f"pooled Kendall τ is not ≥ {LADDER_TAU}")
@@ -375,7 +408,6 @@ def ladder(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str] |
     ``extra`` defaults to ``sim-mae-tiny`` when its weights are here.
     """
     import encoders as zoo
-
     from h2r_eval.distill import LADDER_FRACTIONS, distill
     from h2r_eval.pipeline import RunRequest, run
     from h2r_eval.probe import probe
@@ -385,7 +417,7 @@ def ladder(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str] |
         entries = {e.name: e for e in zoo.available()}
         extra = (DEFAULT,) if entries[DEFAULT].weights_available else ()
     rungs = ladder_encoders(suite, env_options)
-    for f in sorted(LADDER_FRACTIONS, reverse=True):  # the longest builds every snapshot on its way
+    for f in LADDER_FRACTIONS:
         distill(suite, f, env_options=env_options, progress=progress, workers=workers)
     names = [*rungs, *[e for e in extra if e not in rungs]]
     requests = [RunRequest(encoder=e, suite=suite, policy=policy, preset=preset, tasks=tasks,

@@ -128,6 +128,10 @@ def _add_run(sub) -> None:
                           "imported into the demo store, e.g. robomimic:lift/ph/low_dim.hdf5 (one task; the first "
                           "n_demos of the preset)")
     run.add_argument("--no-end-on-success", action="store_true", help="run episodes to the step limit")
+    run.add_argument("--until-decided", action="store_true",
+                     help="two encoders: evaluate both in looks of 5 more episodes per cell and stop at the first look "
+                          "where an anytime-valid test (mixture SPRT on the discordant pairs, alpha 0.01) decides the "
+                          "pooled difference, or shows that the preset's episodes could not; a run of its own")
     run.add_argument("--results", type=Path, default=Path("results"), help="results directory (default: results)")
     run.add_argument("--mode", help="policy option 'mode': frozen (cached encoder outputs) | finetune (dp, act)")
     run.add_argument("--inputs", help="policy option 'inputs': pooled | tokens (act: spatial tokens)")
@@ -198,7 +202,8 @@ def _add_pretrain(sub) -> None:
                           "uses 0.1, 0.3, 1)")
     pre.add_argument("--env-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
                      help="distilled-vit-tiny: an env option of the demos it learns from, e.g. action_mode=delta")
-    pre.add_argument("--demo-density", choices=("sparse", "dense"), help="distilled-vit-tiny on rlbench: keyframe or dense demos")
+    pre.add_argument("--demo-density", choices=("sparse", "dense"),
+                     help="distilled-vit-tiny on rlbench: keyframe or dense demos")
     pre.add_argument("--workers", type=_workers, default="auto", metavar="N|auto",
                      help="distilled-vit-tiny: processes recording its demos (default auto)")
     pre.add_argument("--no-progress", action="store_true")
@@ -268,7 +273,8 @@ def _add_power(sub) -> None:
     pw.add_argument("--delta", type=float, help="B - A as a success fraction (0.05 = 5 points)")
     pw.add_argument("--episodes", type=int, help="paired episodes per comparison (per task, or pooled)")
     pw.add_argument("--discordance", type=float,
-                    help="share of episode pairs where exactly one encoder succeeds (default 0.3, see docs/VALIDITY.md)")
+                    help="share of episode pairs where exactly one encoder succeeds (default 0.3, see "
+                         "docs/VALIDITY.md)")
     pw.add_argument("--alpha", type=float, default=0.05, help="two-sided level (default 0.05)")
     pw.add_argument("--power", type=float, default=0.8, help="power asked for (default 0.8)")
 

@@ -94,12 +94,28 @@ def cmd_run(args) -> int:
                    workers=workers(args))
         for e in args.encoder
     ]
+    if args.until_decided:
+        if len(requests) != 2:
+            raise ConfigError(f"--until-decided compares two encoders (--encoder A,B), got {len(requests)}")
+        if args.executor != "local":
+            raise ConfigError("--until-decided runs with the local executor (its looks alternate the two runs)")
+        for r in requests:
+            r.until_decided = True
     for r in requests:  # every name is checked before any work starts
         r.validate()
     records = []
-    for r in requests:
-        print(f"[h2r-eval] {r.encoder} on {r.suite} with {r.policy}, preset {preset.name}", flush=True)
-        rec = execute(r)
+    if args.until_decided:
+        from h2r_eval.sequential import run_until_decided
+
+        print(f"[h2r-eval] {requests[0].encoder} and {requests[1].encoder} on {args.suite} with {args.policy}, preset "
+              f"{preset.name}, until decided", flush=True)
+        done = run_until_decided(*requests, log=lambda text: print(text, flush=True))
+    else:
+        done = []
+        for r in requests:
+            print(f"[h2r-eval] {r.encoder} on {r.suite} with {r.policy}, preset {preset.name}", flush=True)
+            done.append(execute(r))
+    for rec in done:
         c = rec.data["counters"]
         wall = rec.data["timings"].get("total_s", 0.0)
         print(f"[h2r-eval] wrote {rec.path} (expert_steps={c['expert_steps']}, frames_encoded={c['frames_encoded']}, "
@@ -162,8 +178,8 @@ def cmd_probe(args) -> int:
     command += ["--demo-density", args.demo_density] if args.demo_density else []
     command += [a for k, v in args.env_option for a in ("--env-option", f"{k}={v}")]
     command += [a for k, v in args.preset_option for a in ("--preset-option", f"{k}={v}")]
-    result = probe(args.encoder, args.suite, preset=preset, tasks=_split_tasks(args.tasks), env_options=_env_options(args),
-                   cameras=tuple(args.cameras) if args.cameras else None, encode=args.encode,
+    result = probe(args.encoder, args.suite, preset=preset, tasks=_split_tasks(args.tasks),
+                   env_options=_env_options(args), cameras=tuple(args.cameras) if args.cameras else None, encode=args.encode,
                    progress=not args.no_progress, command=" ".join(map(shlex.quote, command)))
     text = result.markdown()
     print(text)
@@ -199,7 +215,8 @@ def cmd_power(args) -> int:
            + ("" if given else " (the default: see docs/VALIDITY.md, Resolution)"))
     if args.delta is not None and args.episodes is not None:
         p = mcnemar_power(args.episodes, max(d, abs(args.delta)), abs(args.delta), args.alpha)
-        print(f"power {p:.3f} to detect B − A = {100 * args.delta:+.1f} points over {args.episodes} paired episodes ({how})")
+        print(f"power {p:.3f} to detect B − A = {100 * args.delta:+.1f} points over {args.episodes} paired episodes "
+              f"({how})")
     elif args.episodes is not None:
         mde = mcnemar_mde(args.episodes, d, args.alpha, args.power)
         shown = "none up to 100 points" if mde is None else f"{100 * mde:.1f} points"
@@ -304,7 +321,7 @@ def cmd_distill(args) -> int:
         print(f"[h2r-eval] {report['name']}: {report['step']} of {report['recipe']['steps']} steps, loss "
               f"{report['loss_first']:.4f} -> {report['loss_last_mean']:.4f}")
     per_task = ", ".join(f"{k.split('/')[-1]} {v:.3f}" for k, v in report["heldout_r2"].items())
-    print(f"[h2r-eval] held-out R² of its heads (probe held-out demo seeds): {per_task}; mean {report['heldout_r2_mean']:.3f}")
+    print(f"[h2r-eval] the probe's R² on held-out demo seeds: {per_task}; mean {report['heldout_r2_mean']:.3f}")
     print(f"[h2r-eval] card {report['card']}")
     return 0
 

@@ -307,7 +307,9 @@ def test_dp_evaluation_is_the_same_whatever_the_global_torch_seed():
 
 def test_dp_episodes_do_not_depend_on_the_batch():
     """Each episode draws DP's noise from its own generator, seeded by its evaluation seed: 1, 3 or 8
-    lockstep envs (each episode beside other episodes, or alone) give the same episodes."""
+    lockstep envs (each episode beside other episodes, or alone) give the same episodes -- the same
+    outcomes, lengths and subgoals; returns and coverage to 1e-4 (torch's CPU kernels block a batch of 1
+    and of 8 rows differently, which moves a float by an ulp and a 20-step return by ~1e-6)."""
     from h2r_eval.rollout import EvalSettings, evaluate
 
     enc = encoders.make("oracle-state")
@@ -322,7 +324,11 @@ def test_dp_episodes_do_not_depend_on_the_batch():
         settings = EvalSettings(cameras=("top",), image_size=32, max_episode_steps=20, n_envs=n_envs, workers=workers)
         runs[n_envs, workers] = evaluate("h2r/PushT-PushT-v0", enc, actor, seeds, settings, progress=False).episodes
     for other in ((3, 1), (8, 1), (3, 2)):  # ... and in two env worker processes
-        assert_same_episodes(runs[1, 1], runs[other])
+        for a, b in zip(runs[1, 1], runs[other], strict=True):
+            assert a.keys() == b.keys()
+            for k in a:  # outcomes, lengths, subgoals exactly; the floats (return, coverage) to 1e-4
+                assert a[k] == (pytest.approx(b[k], rel=1e-4) if isinstance(a[k], float) else b[k]), (k, a, b)
+    assert_same_episodes(runs[3, 1], runs[3, 2])  # the same batches in two worker processes: identical
     runs[1] = runs[1, 1]
     assert len({round(e["return"], 9) for e in runs[1]}) > 1  # the episodes differ from one another
 

@@ -12,16 +12,16 @@ from h2r_base.errors import ConfigError, UnknownNameError
 from h2r_eval import distill as distill_module
 from h2r_eval.data import DemoSet
 from h2r_eval.distill import SMOKE_RECIPE, distill, distill_seeds, encoder_name
-from h2r_eval.probe import probe, probe_split, ridge_r2
 from h2r_eval.presets import get_preset
+from h2r_eval.probe import probe, probe_split, ridge_r2
 from h2r_eval.rollout import EVAL_SEED_BASE
 from tests.conftest import cli_in_process
 
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    """distilled-vit-tiny on CortexBench at the smoke recipe (6 steps), fraction 0.5 then 1; every
-    demo seed whose episode file was opened meanwhile."""
+    """distilled-vit-tiny on CortexBench at the smoke recipe, fractions 0.5 (5 steps) and 1 (10 steps);
+    every demo seed whose episode file was opened meanwhile."""
     opened = []
     original = DemoSet.episode
 
@@ -47,33 +47,41 @@ def test_no_evaluation_seed_and_no_held_out_seed_trains_the_encoder(built):
     assert all(seed < EVAL_SEED_BASE for _, seed in opened), "an evaluation seed's frame was read"
     for report in (half, full):
         assert all(seeds == train for seeds in report["demo_seeds"].values())
-        assert all(seeds == held for seeds in report["heldout_seeds"].values())
     card = encoders.make(full["name"]).name
     text = open(full["card"]).read()
     assert card == "distilled-vit-tiny-cortexbench-f1" and "never an evaluation seed" in text
     assert all(f"{env} seeds {','.join(map(str, train))}" in text for env in full["demo_seeds"])
+    assert set(full["heldout_r2"]) == set(full["demo_seeds"])
 
 
-def test_fractions_are_snapshots_of_one_resumable_run(built, h2r_home):
+def test_each_fraction_is_its_own_resumable_run(built, h2r_home):
+    from h2r_eval.distill import Distiller, load_frames
+
     half, full, _ = built
-    assert (half["step"], full["step"]) == (3, 6)
-    assert full["loss_first"] == half["loss_first"], "fraction 1 resumed the run of 0.5"
-    names = set(encoders.names())
-    for f in (0.1, 0.3, 0.5, 1.0):  # the ladder's fractions are written on the way
-        assert encoder_name("cortexbench", f) in names
+    assert (half["step"], full["step"]) == (5, 10)
+    assert {encoder_name("cortexbench", f) for f in (0.5, 1.0)} <= set(encoders.names())
     again = distill("cortexbench", 1.0, recipe=SMOKE_RECIPE, progress=False, log=lambda s: None)
     assert again["cached"] and again["sha256"] == full["sha256"]
     enc = encoders.make(full["name"])
     random = encoders.make("random-vit-tiny", input_size=enc.input_size)
     assert (enc.dim, enc.input_size, enc.pooling) == (random.dim, random.input_size, random.pooling)
     assert enc.fingerprint != random.fingerprint
-    # a fraction the run passed without a snapshot is replayed from the start: the same weights as a run stopped there
-    weights = h2r_home / "weights" / f"{encoder_name('cortexbench', 0.5)}.safetensors"
-    first = weights.read_bytes()
-    for p in (weights, h2r_home / "pretrain" / "distilled-vit-tiny-cortexbench" / "report-f0.5.json"):
+    # the frozen blocks are random-vit-tiny's own
+    frozen = {k: v for k, v in random.model.state_dict().items() if k.startswith("blocks.0.")}
+    assert all(np.array_equal(v.numpy(), enc.model.state_dict()[k].numpy()) for k, v in frozen.items())
+    # killed at step 4 of 10: the rerun resumes there and ends with the weights of the uninterrupted run
+    run_dir = h2r_home / "pretrain" / "distilled-vit-tiny-cortexbench" / "f1"
+    outputs = (h2r_home / "weights" / f"{full['name']}.safetensors", h2r_home / "cards" / f"{full['name']}.toml")
+    for p in (*run_dir.iterdir(), *outputs):
         p.unlink()
-    replay = distill("cortexbench", 0.5, recipe=SMOKE_RECIPE, progress=False, log=lambda s: None)
-    assert replay["step"] == 3 and weights.read_bytes() == first
+    tasks, size = load_frames("cortexbench", SMOKE_RECIPE, progress=False)
+    partial = Distiller("cortexbench", SMOKE_RECIPE, tasks, size, 10, run_dir, progress=False)
+    for _ in range(4):
+        partial.train_step()
+    partial.save_state()
+    lines = []
+    resumed = distill("cortexbench", 1.0, recipe=SMOKE_RECIPE, progress=False, log=lines.append)
+    assert "step 4 -> 10 (resumed)" in lines[0] and resumed["sha256"] == full["sha256"]
 
 
 def test_task_frame_targets_drop_velocities_and_sign_flips():
