@@ -302,7 +302,9 @@ def _kendall(values: list[float]) -> float:
 
     if len(set(values)) < 2:
         return float("nan")
-    return float(kendalltau(list(range(len(values))), values).statistic)
+    # tau-b is a ratio of pair counts; scipy's float arithmetic gives 0.7999999999999999 for one
+    # inverted pair of five rungs, which must meet a threshold of 0.8
+    return round(float(kendalltau(list(range(len(values))), values).statistic), 12)
 
 
 def assess_ladder(suite: str, runs: dict[str, dict[str, Any]], rungs: list[str], *, policy: str, preset: str,
@@ -393,8 +395,11 @@ def ladder_markdown(v: LadderResult, command: str | None = None) -> str:
         reasons.append(f"pooled Kendall τ is not ≥ {LADDER_TAU}")
     if not (top is not None and top.difference > 0 and top.p_value < LADDER_ALPHA):
         reasons.append(f"{rung_label(v.rungs[-2])} does not beat random at pooled p < {LADDER_ALPHA}")
-    verdict = "**ranks pixel encoders**: the measured order follows the known one and the top pixel rung beats " \
-              "random" if v.ranks else "**does not rank pixel encoders yet**: " + "; ".join(reasons)
+    if v.ranks:
+        verdict = (f"**ranks pixel encoders**: pooled Kendall τ {v.tau['pooled']:.2f} ≥ {LADDER_TAU} against the known "
+                   f"order and {rung_label(v.rungs[-2])} beats random at pooled p {top.p_value:.2g} < {LADDER_ALPHA}")
+    else:
+        verdict = "**does not rank pixel encoders yet**: " + "; ".join(reasons)
     lines += [f"Verdict: {verdict}.", ""]
     return "\n".join(lines)
 

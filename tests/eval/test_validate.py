@@ -115,10 +115,17 @@ def test_the_ladder_is_judged_by_its_order_and_its_top_pixel_rung():
     text = ladder_markdown(v, "h2r-eval validate --ladder --suite cortexbench")
     assert "**ranks pixel encoders**" in text and "| **pooled** | 10.0 | 25.0 | 42.0 | 65.0 | 95.0 |" in text
     assert "Spearman ρ between probe R² and pooled success over the 5 encoders: 1.00" in text
-    # two rungs swapped: tau drops to 0.8 pooled; the top pixel rung no better than random: not ranked
+    # two rungs swapped: tau drops to exactly 0.8 pooled (one inverted pair of ten), which still ranks
     swapped = dict(runs)
     swapped[rungs[1]], swapped[rungs[2]] = runs[rungs[2]], runs[rungs[1]]
-    assert assess_ladder("cortexbench", swapped, rungs, policy="bc", preset="quick").tau["pooled"] == pytest.approx(0.8)
+    v = assess_ladder("cortexbench", swapped, rungs, policy="bc", preset="quick")
+    assert v.tau["pooled"] >= 0.8 and v.tau["pooled"] == pytest.approx(0.8) and v.ranks
+    # ... a second inversion (the top pixel rung below the one under it) does not: tau 0.6
+    twice = dict(swapped)
+    twice[rungs[2]], twice[rungs[3]] = swapped[rungs[3]], swapped[rungs[2]]
+    v = assess_ladder("cortexbench", twice, rungs, policy="bc", preset="quick")
+    assert v.tau["pooled"] == pytest.approx(0.6) and not v.ranks and "pooled Kendall τ is not ≥ 0.8" in ladder_markdown(v)
+    # the top pixel rung no better than random: not ranked
     flat = dict(runs)
     flat[rungs[3]] = runs[FLOOR]
     v = assess_ladder("cortexbench", flat, rungs, policy="bc", preset="quick")
