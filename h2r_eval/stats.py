@@ -158,8 +158,8 @@ def stratified_bootstrap(groups: Sequence[Sequence[float]], aggregate: Callable[
 #: The two-sided level and the power every minimum detectable difference (MDE) is computed for.
 MDE_ALPHA, MDE_POWER = 0.05, 0.8
 #: The share of discordant pairs assumed where none is given or observed (``h2r-eval power``'s
-#: default): between two pixel encoders here it was 0.07 pooled on CortexBench and 0.37 on the dense
-#: RLBench re-makes at ``quick`` (docs/VALIDITY.md, Resolution).
+#: default): between two pixel encoders here it was 0.13-0.18 pooled on CortexBench and 0.37 on the
+#: dense RLBench re-makes at ``quick`` (docs/VALIDITY.md, Resolution).
 DEFAULT_DISCORDANCE = 0.3
 
 
