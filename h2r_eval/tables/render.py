@@ -108,6 +108,8 @@ def _needed_text(result, paper_delta: float | None, unit: str) -> str:
     shown = f"{paper_delta:+.2f}" if unit == "fraction" else f"{paper_delta:+.1f}"
     if paper_delta == 0:
         return f"– (paper {shown})"
+    if result is not None and result.test != "exact McNemar" and not (result.sd or 0.0) > 0:
+        return f"– (no spread observed; paper {shown})"  # a score's need scales with a spread not yet seen
     n = episodes_for(paper_delta / unit_scale(unit), result)
     return f"{n if n is not None else '> 10^6'} (paper {shown})"
 

@@ -131,3 +131,18 @@ def test_the_run_summary_prints_the_mde_under_every_comparison():
     expected = [f"±{100 * detectable(result[t]):.1f}" for t in (ASSEMBLY, HAMMER, "pooled")]
     assert lines[delta + 1] == f"| MDE (α 0.05, power 0.8) | {' | '.join(expected)} |"
     assert "MDE: the smallest |B − A| detectable" in text
+
+
+def test_a_tables_episodes_for_the_papers_delta():
+    from h2r_eval.stats import score_episodes
+    from h2r_eval.tables.render import _needed_text
+
+    a = np.array([True] * 10 + [False] * 40)
+    b = np.array([False] * 5 + [True] * 5 + [True] * 10 + [False] * 30)
+    assert _needed_text(mcnemar_exact(a, b), 4.0, "percent") == f"{mcnemar_episodes(0.04, 0.3)} (paper +4.0)"
+    assert _needed_text(None, 4.0, "percent") == f"{mcnemar_episodes(0.04, 0.3)} (paper +4.0)"  # the default
+    spread = sign_flip_test(np.zeros(30), np.linspace(-0.2, 0.4, 30))
+    assert _needed_text(spread, 5.0, "percent") == f"{score_episodes(0.05, spread.sd)} (paper +5.0)"
+    # identical scores (two stand-ins of one encoder): no spread to scale by, so no number, not "> 10^6"
+    assert _needed_text(sign_flip_test(np.ones(8), np.ones(8)), 5.3, "percent") == "– (no spread observed; paper +5.3)"
+    assert _needed_text(spread, 0.0, "percent") == "– (paper +0.0)"

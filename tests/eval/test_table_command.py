@@ -42,8 +42,12 @@ def test_il_res_layout_with_the_papers_numbers_and_paired_deltas(il_res):
     assert "MAE (SSv2) [stand-in: random-vit-tiny]" in text and "MAE (H2R) [stand-in: oracle-state]" in text
     assert "(84.0)" in text and "(88.0)" in text, "the paper's CortexBench numbers beside ours"
     assert "CloseBox" in text.splitlines()[0], "every paper column is shown"
-    delta = next(line for line in text.splitlines() if line.startswith("Δ MAE (H2R) − MAE (SSv2)"))
-    assert "p=" in delta
+    lines = text.splitlines()
+    at = next(i for i, line in enumerate(lines) if line.startswith("Δ MAE (H2R) − MAE (SSv2)"))
+    assert "p=" in lines[at]
+    # under the delta: its minimum detectable difference, and the episodes that would see the paper's own
+    assert lines[at + 1].startswith("  MDE") and lines[at + 2].startswith("  episodes for the paper's Δ")
+    assert "(paper +4.0)" in lines[at + 2] and "MDE: the smallest |B - A|" in text
     rows = {r.label: r for r in build.rows}
     cell = build.cell(rows["MAE (H2R)"], next(c for c in build.columns if c.task == "ButtonPress"))
     assert len(cell.episodes) == 2 and {e["seed"] for e in cell.episodes} == {100000, 100001}
