@@ -4,9 +4,10 @@ Per task, a ridge regression from an encoder's cached demo features (the pooled 
 reads, every camera concatenated) to the frame's task-frame state (:meth:`h2r_envs.core.H2REnv.task_frame`
 of the recorded privileged state), fit on the preset's demo seeds less the held-out ones
 (:func:`probe_split`) and scored as R² (the mean over the standardised target dimensions that vary,
-:func:`h2r_eval.distill.varying_dims`) on the held-out demo seeds -- never on evaluation seeds. The ridge penalty is chosen by leave-episodes-out
-cross-validation on the fit seeds. Once features are cached this takes seconds per encoder; it reads
-the feature cache only (``--encode`` computes what is missing first).
+:func:`h2r_eval.distill.varying_dims`) on the held-out demo seeds -- never on evaluation seeds.
+The ridge penalty is chosen by leave-episodes-out cross-validation on the fit seeds. Once features
+are cached this takes seconds per encoder; it reads the
+feature cache only (``--encode`` computes what is missing first).
 
 State probing is what the representation-learning literature reports as predictive of policy
 success; ``h2r-eval validate --ladder`` measures that here (Spearman's rho between probe R² and

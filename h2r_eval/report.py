@@ -186,9 +186,9 @@ def mde_text(result: PairedResult | None) -> str:
     return "–" if mde is None else f"±{mde:.3f}"
 
 
-MDE_NOTE = (f"MDE: the smallest |B − A| detectable at α {MDE_ALPHA} with power {MDE_POWER} over the episodes run, at the "
-            "observed share of discordant pairs (exact McNemar power, `h2r-eval power`); a difference smaller than it "
-            "may exist and go unseen")
+MDE_NOTE = (f"MDE: the smallest |B − A| detectable at α {MDE_ALPHA} with power {MDE_POWER} over the episodes run, "
+            "at the observed share of discordant pairs (exact McNemar power, `h2r-eval power`); a difference smaller "
+            "than it may exist and go unseen")
 
 
 def comparison_table(runs: list[dict[str, Any]]) -> str:
@@ -205,9 +205,11 @@ def comparison_table(runs: list[dict[str, Any]]) -> str:
             result = paired_comparison(a, b)
             tests |= {r.test for r in result.values() if r is not None}
             lines.append(f"| {_row_name(b, runs)} − {_row_name(a, runs)} | "
-                         + " | ".join(paired_text(result.get(t)) for t in tasks) + f" | {paired_text(result.get('pooled'))} |")
+                         + " | ".join(paired_text(result.get(t)) for t in tasks)
+                         + f" | {paired_text(result.get('pooled'))} |")
             lines.append(f"| MDE (α {MDE_ALPHA}, power {MDE_POWER}) | "
-                         + " | ".join(mde_text(result.get(t)) for t in tasks) + f" | {mde_text(result.get('pooled'))} |")
+                         + " | ".join(mde_text(result.get(t)) for t in tasks)
+                         + f" | {mde_text(result.get('pooled'))} |")
     how = ("success in points with exact McNemar p and the discordant pairs (only A, only B)"
            if "exact McNemar" in tests else "")
     if "paired sign-flip permutation" in tests:

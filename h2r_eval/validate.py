@@ -369,7 +369,8 @@ def ladder_markdown(v: LadderResult, command: str | None = None) -> str:
     lines += ["", f"Known order: {' < '.join(rung_label(e) for e in v.rungs)}. Paired p: exact McNemar "
               "(scores: sign-flip) of each rung against the one below it; the sign is the direction of the difference. "
               f"{rung_label(v.rungs[-2])} vs {rung_label(v.rungs[0])} pooled: "
-              + ("–" if top is None else f"{100 * top.difference:+.1f} points (p {top.p_value:.2g}), MDE {mde_text(top)}")
+              + ("–" if top is None else
+                 f"{100 * top.difference:+.1f} points (p {top.p_value:.2g}), MDE {mde_text(top)}")
               + "."]
     if v.probe_r2:
         probe = ", ".join(f"{rung_label(e)} {v.probe_r2[e]:.3f}" for e in encoders if e in v.probe_r2)

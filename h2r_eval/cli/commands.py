@@ -179,8 +179,8 @@ def cmd_probe(args) -> int:
     command += [a for k, v in args.env_option for a in ("--env-option", f"{k}={v}")]
     command += [a for k, v in args.preset_option for a in ("--preset-option", f"{k}={v}")]
     result = probe(args.encoder, args.suite, preset=preset, tasks=_split_tasks(args.tasks),
-                   env_options=_env_options(args), cameras=tuple(args.cameras) if args.cameras else None, encode=args.encode,
-                   progress=not args.no_progress, command=" ".join(map(shlex.quote, command)))
+                   env_options=_env_options(args), cameras=tuple(args.cameras) if args.cameras else None,
+                   encode=args.encode, progress=not args.no_progress, command=" ".join(map(shlex.quote, command)))
     text = result.markdown()
     print(text)
     if args.out is not None:

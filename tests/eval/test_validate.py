@@ -124,7 +124,8 @@ def test_the_ladder_is_judged_by_its_order_and_its_top_pixel_rung():
     twice = dict(swapped)
     twice[rungs[2]], twice[rungs[3]] = swapped[rungs[3]], swapped[rungs[2]]
     v = assess_ladder("cortexbench", twice, rungs, policy="bc", preset="quick")
-    assert v.tau["pooled"] == pytest.approx(0.6) and not v.ranks and "pooled Kendall τ is not ≥ 0.8" in ladder_markdown(v)
+    assert v.tau["pooled"] == pytest.approx(0.6) and not v.ranks
+    assert "pooled Kendall τ is not ≥ 0.8" in ladder_markdown(v)
     # the top pixel rung no better than random: not ranked
     flat = dict(runs)
     flat[rungs[3]] = runs[FLOOR]
