@@ -273,41 +273,41 @@ class DemoStore:
         return demo_set, expert_steps
 
 
-_RECORDER: dict[str, Any] = {}
-"""A recording worker's env and expert (made once per process by :func:`_start_recorder`)."""
+_EXPERTS: dict[str, Any] = {}
+"""A recording worker's experts, made once per process and env id."""
 
 
-def _start_recorder(env_id: str, kwargs: dict[str, Any]) -> None:
-    import gymnasium as gym
-
-    import h2r_envs  # noqa: F401  (registers the ids in a fresh interpreter)
+def _record_job(env, env_id: str, seed: int, path: str, action_noise: float) -> tuple[int, str, int, bool]:
+    """In an env worker (:class:`h2r_eval.envpool.WorkerEnvs` job): record seed ``seed`` into the file
+    ``path``; returns what the index keeps."""
     from h2r_envs import experts
 
-    _RECORDER.update(env=gym.make(env_id, **kwargs), expert=experts.make(env_id))
-
-
-def _record_to(seed: int, path: str, action_noise: float) -> tuple[int, str, int, bool]:
-    """In a worker: record seed ``seed`` into the file ``path``; returns what the index keeps."""
-    episode = record_episode(_RECORDER["env"], _RECORDER["expert"], seed, action_noise=action_noise)
+    if env_id not in _EXPERTS:
+        _EXPERTS[env_id] = experts.make(env_id)
+    episode = record_episode(env, _EXPERTS[env_id], seed, action_noise=action_noise)
     atomic_save_npz(Path(path), episode.arrays())
     return seed, file_sha256(Path(path)), len(episode), episode.succeeded
 
 
 def _record_in_workers(demo_set: DemoSet, env_id: str, kwargs: dict[str, Any], seeds: list[int], workers: int,
                        bar, action_noise: float = 0.0) -> int:
-    """Record ``seeds`` in ``workers`` spawned processes; this process indexes each file as it lands."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    """Record ``seeds`` in ``workers`` env worker processes (the evaluation's pool, one env each); this
+    process indexes each file as it lands. Interrupted (Ctrl-C, an error), it starts no further seed and
+    stops the workers at once; the episodes indexed so far stay."""
+    from h2r_eval.envpool import WorkerEnvs
 
     steps = 0
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_start_recorder,
-                             initargs=(env_id, kwargs)) as pool:
-        jobs = [pool.submit(_record_to, seed, str(demo_set.episode_path(seed)), action_noise) for seed in seeds]
-        for job in as_completed(jobs):
-            seed, sha, length, success = job.result()
+    pool = WorkerEnvs(env_id, kwargs, workers, workers, job=_record_job)
+    finished = False
+    try:
+        jobs = ((env_id, seed, str(demo_set.episode_path(seed)), action_noise) for seed in seeds)
+        for seed, sha, length, success in pool.imap_unordered(jobs):
             demo_set.add_to_index(seed, sha, length, success)
             steps += length
             bar.update(1)
+        finished = True
+    finally:
+        pool.close(grace=10.0 if finished else 0.0)
     return steps
 
 
