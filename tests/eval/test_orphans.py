@@ -92,21 +92,30 @@ def test_sigkill_during_demo_recording_leaves_no_worker_and_the_rerun_completes(
     assert len(files) == 12, files
 
 
-def test_ctrl_c_during_recording_stops_the_workers_at_once_with_one_line(tmp_path):
+STOPPED = {signal.SIGINT: (130, "h2r-eval: interrupted; rerun the same command to resume"),
+           signal.SIGTERM: (143, "h2r-eval: terminated (SIGTERM); rerun the same command to resume")}
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_or_sigterm_during_recording_stops_the_workers_at_once_with_one_line(tmp_path, sig):
     tag, home = uuid.uuid4().hex, tmp_path / "home"
     proc = start([*RECORD[:10], "40", *RECORD[11:]], tag, home)  # --n 40: far more than it may finish
     try:
         assert wait_for(lambda: any((home / "demos").rglob("*.npz")), 120), "nothing recorded"
         t0 = time.monotonic()
-        os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C: the whole process group
+        if sig == signal.SIGINT:
+            os.killpg(proc.pid, sig)  # a terminal's Ctrl-C: the whole process group
+        else:
+            os.kill(proc.pid, sig)  # SIGTERM to the parent alone (a scheduler, `kill`)
         _, err = proc.communicate(timeout=30)
         took = time.monotonic() - t0
         assert wait_for(lambda: not tagged(tag), 10), f"still alive after Ctrl-C: {tagged(tag)}"
     finally:
         for pid in tagged(tag):
             os.kill(pid, signal.SIGKILL)
-    assert proc.returncode == 130 and took < 15, (proc.returncode, took)
-    assert err.strip().splitlines() == ["h2r-eval: interrupted; rerun the same command to resume"], err
+    rc, line = STOPPED[sig]
+    assert proc.returncode == rc and took < 15, (proc.returncode, took)
+    assert err.strip().splitlines() == [line], err
     # no seed started after the interrupt: far fewer than 40 files, and each finished file is indexed or adoptable
     assert len(list((home / "demos").rglob("*.npz"))) < 40
 
