@@ -110,6 +110,18 @@ class Episode:
             )
 
 
+def _read_index(path: Path) -> dict[str, dict[str, Any]] | None:
+    """An entry's ``index.json`` (``{}`` if there is none); ``None`` if it is not a readable index."""
+    if not path.exists():
+        return {}
+    try:
+        index = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    ok = isinstance(index, dict) and all(k.isdigit() and isinstance(v, dict) and "sha256" in v for k, v in index.items())
+    return index if ok else None
+
+
 @dataclass
 class DemoSet:
     """The episodes of one demo-store entry for a list of seeds."""
@@ -122,19 +134,28 @@ class DemoSet:
 
     @classmethod
     def open(cls, directory: Path, meta: dict[str, Any], seeds: list[int] | None = None) -> DemoSet:
-        """The entry at ``directory`` (created, with ``meta.json``, if new) and its index so far."""
+        """The entry at ``directory`` (created, with ``meta.json``, if new) and its index so far.
+
+        An index that is not readable (cut short, not a mapping of seeds) is dropped: the episode files
+        beside it are adopted again (:meth:`adopt_unindexed`) as recording asks for their seeds."""
         directory.mkdir(parents=True, exist_ok=True)
         atomic_write_json(directory / "meta.json", meta)
-        path = directory / "index.json"
-        index = json.loads(path.read_text()) if path.exists() else {}
-        return cls(meta["env_id"], directory, meta, list(seeds or []), index)
+        index = _read_index(directory / "index.json")
+        return cls(meta["env_id"], directory, meta, list(seeds or []), {} if index is None else index)
 
     @classmethod
     def from_directory(cls, directory: Path) -> DemoSet:
-        """An existing entry with every indexed seed."""
+        """An existing entry with every indexed seed.
+
+        Raises:
+            DemoFileError: its index is not readable (named, with the command that rebuilds it).
+        """
         meta = json.loads((Path(directory) / "meta.json").read_text())
         index_path = Path(directory) / "index.json"
-        index = json.loads(index_path.read_text()) if index_path.exists() else {}
+        index = _read_index(index_path) if index_path.exists() else {}
+        if index is None:
+            raise DemoFileError(f"demo index {index_path} is not readable (cut short or not a mapping of seeds); "
+                                f"rerun the command that recorded {meta.get('env_id', 'these demos')} to rebuild it")
         return cls(meta["env_id"], Path(directory), meta, sorted(int(s) for s in index), index)
 
     def episode_path(self, seed: int) -> Path:
@@ -160,11 +181,16 @@ class DemoSet:
         atomic_write_json(self.directory / "index.json", self.index)
 
     def adopt_unindexed(self, seed: int) -> bool:
-        """Index an episode file written before a kill (file renamed, index not yet updated)."""
+        """Index an episode file written before a kill (file renamed, index not yet updated); one that is
+        not readable is removed (and so recorded again)."""
         path = self.episode_path(seed)
         if not path.exists():
             return False
-        ep = Episode.from_file(path)
+        try:
+            ep = Episode.from_file(path)
+        except DemoFileError:
+            path.unlink(missing_ok=True)
+            return False
         self.index[str(seed)] = {"sha256": file_sha256(path), "length": len(ep), "success": ep.succeeded}
         return True
 
@@ -246,6 +272,9 @@ class DemoStore:
         expert = experts.make(env_id)
         demo_set = self.open(self.expert_meta(env_id, cameras=cameras, image_size=image_size, lighting=lighting,
                                               env_options=env_options, action_noise=action_noise), list(seeds))
+        # an indexed file deleted since (what a damaged file's error advises) is recorded again: same seed, same file
+        for s in [s for s in seeds if str(s) in demo_set.index and not demo_set.episode_path(s).is_file()]:
+            del demo_set.index[str(s)]
         missing = [s for s in seeds if str(s) not in demo_set.index and not demo_set.adopt_unindexed(s)]
         expert_steps = 0
         if missing:

@@ -115,6 +115,32 @@ def test_a_truncated_or_changed_demo_episode_is_one_line_exit_2(tmp_path, monkey
     # unreadable without an index entry to compare with (a file a kill left behind, say)
     with pytest.raises(DemoFileError, match="is not readable .*delete it and rerun"):
         Episode.from_file(episode)
+    # the advice works: delete it and rerun -- the seed is recorded again, the same file as before
+    episode.unlink()
+    assert main([*argv, "--seeds", "1"]) == 0
+    assert episode.read_bytes() == data
+
+
+def test_a_garbled_demo_index_is_rebuilt_from_the_files_or_named(store, tmp_path):
+    from h2r_eval.data import DemoFileError, DemoSet
+
+    demo_set, _ = store.record(ENV, [0, 1], cameras=("corner2",), image_size=44, progress=False)
+    index_path, shas = demo_set.directory / "index.json", {s: demo_set.index[s]["sha256"] for s in ("0", "1")}
+    for garbled in (index_path.read_text()[:100], "[]", '{"0": 3}'):
+        index_path.write_text(garbled)
+        with pytest.raises(DemoFileError, match=f"demo index {index_path} is not readable.*rerun the command"):
+            DemoSet.from_directory(demo_set.directory)
+        again, steps = store.record(ENV, [0, 1], cameras=("corner2",), image_size=44, progress=False)
+        assert steps == 0 and {s: again.index[s]["sha256"] for s in ("0", "1")} == shas, garbled
+
+
+def test_a_demo_file_cut_short_without_its_index_entry_is_recorded_again(store):
+    demo_set, _ = store.record(ENV, [0], cameras=("corner2",), image_size=36, progress=False)
+    path, data = demo_set.episode_path(0), demo_set.episode_path(0).read_bytes()
+    (demo_set.directory / "index.json").unlink()
+    path.write_bytes(data[:1000])  # a kill mid-write that left a partial file where the episode goes
+    again, steps = store.record(ENV, [0], cameras=("corner2",), image_size=36, progress=False)
+    assert steps > 0 and path.read_bytes() == data
 
 
 class _Executed(gym.Wrapper):
