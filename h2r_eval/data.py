@@ -118,8 +118,9 @@ def _read_index(path: Path) -> dict[str, dict[str, Any]] | None:
         index = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
-    ok = isinstance(index, dict) and all(k.isdigit() and isinstance(v, dict) and "sha256" in v for k, v in index.items())
-    return index if ok else None
+    if not isinstance(index, dict):
+        return None
+    return index if all(k.isdigit() and isinstance(v, dict) and "sha256" in v for k, v in index.items()) else None
 
 
 @dataclass
