@@ -15,6 +15,7 @@ import importlib.util
 import json
 import os
 import platform
+import sys
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
@@ -191,13 +192,60 @@ class RunRecord:
         atomic_write_json(self.path, self.data)
 
 
-def load_runs(results_dir: Path = RESULTS_DIR) -> list[dict[str, Any]]:
-    """Every result file under ``results_dir/runs`` of this schema version, oldest first."""
+SCHEMA_PATH = Path(__file__).with_name("schemas") / "result.schema.json"
+
+
+@lru_cache(maxsize=1)
+def result_schema() -> dict[str, Any]:
+    """The result file's JSON schema (``h2r_eval/schemas/result.schema.json``)."""
+    return json.loads(SCHEMA_PATH.read_text())
+
+
+def result_problem(data: Any) -> str | None:
+    """What makes ``data`` not a valid result (the first field off the schema, or an evaluation seed
+    counted twice in one cell), or ``None``."""
+    import jsonschema
+
+    validator = jsonschema.Draft202012Validator(result_schema())
+    error = next(iter(sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))), None)
+    if error is not None:
+        return f"{'/'.join(str(p) for p in error.absolute_path) or '(top level)'}: {error.message}"
+    for env_id, cells in data["results"].items():
+        for seed, cell in cells.items():
+            seeds = [e["seed"] for e in cell["episodes"]]
+            if len(set(seeds)) != len(seeds):
+                return (f"results/{env_id}/{seed}: {len(seeds) - len(set(seeds))} evaluation episodes repeat a seed "
+                        "(one episode per training seed and evaluation seed)")
+    return None
+
+
+_SKIPPED: set[tuple[str, str]] = set()
+"""The bad result files already named in this process (a command may read its folder twice)."""
+
+
+def load_runs(results_dir: Path = RESULTS_DIR, *, warn=None) -> list[dict[str, Any]]:
+    """Every result file under ``results_dir/runs`` of this schema version, oldest first.
+
+    A file that is not a valid result (unreadable, off the schema, an episode counted twice) is left
+    out and named in one line to ``warn`` (default: stderr), with what recovers it; the others load."""
+    warn = warn or (lambda line: print(line, file=sys.stderr))
     runs = []
     for p in sorted((Path(results_dir) / "runs").glob("*.json")):
-        data = json.loads(p.read_text())
-        if data.get("schema_version") == SCHEMA_VERSION:
-            runs.append(data)
+        try:
+            data = json.loads(p.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+            problem = f"not valid JSON ({type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''})"
+        else:
+            if isinstance(data, dict) and data.get("schema_version") not in (None, SCHEMA_VERSION):
+                continue  # another schema version: not this harness's to read
+            problem = result_problem(data)
+        if problem is not None:
+            if (str(p), problem) not in _SKIPPED:
+                _SKIPPED.add((str(p), problem))
+                warn(f"[h2r-eval] skipping result file {p}: {problem}; move it away, or rerun its command to "
+                     "write it again")
+            continue
+        runs.append(data)
     return sorted(runs, key=lambda d: d.get("created", ""))
 
 

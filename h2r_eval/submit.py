@@ -11,33 +11,21 @@ leaderboard refuse to mix them with other versions unless asked to.
 from __future__ import annotations
 
 import json
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 from h2r_base.errors import ConfigError
 from h2r_base.storage import atomic_write_json
 from h2r_envs.specs import get_spec
-from h2r_eval.results import RESULTS_DIR, asset_hash, run_id
+from h2r_eval.results import RESULTS_DIR, asset_hash, result_problem, run_id
 from h2r_eval.rollout import eval_seeds
-
-SCHEMA = Path(__file__).with_name("schemas") / "result.schema.json"
-
-
-@lru_cache(maxsize=1)
-def result_schema() -> dict[str, Any]:
-    return json.loads(SCHEMA.read_text())
 
 
 def check_result(data: Any, source: str = "result") -> None:
     """Raise :class:`ConfigError` naming the first field of ``data`` that is not a valid result."""
-    import jsonschema
-
-    validator = jsonschema.Draft202012Validator(result_schema())
-    error = next(iter(sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))), None)
-    if error is not None:
-        where = "/".join(str(p) for p in error.absolute_path) or "(top level)"
-        raise ConfigError(f"{source}: {where}: {error.message}")
+    problem = result_problem(data)
+    if problem is not None:
+        raise ConfigError(f"{source}: {problem}")
     cfg = data["config"]
     for env_id in cfg["tasks"]:
         spec = get_spec(env_id)

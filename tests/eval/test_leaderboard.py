@@ -46,6 +46,34 @@ def test_mixed_fingerprints_are_refused_unless_allowed(results, tmp_path):
     assert "fingerprints differ" in board
 
 
+def test_a_bad_result_file_is_skipped_and_named_and_the_others_load(results, tmp_path, capsys):
+    """One damaged file in ``runs/`` no longer breaks every later command on the folder: it is left out,
+    named in one line with what recovers it, and the good files make the leaderboard."""
+    from h2r_eval.cli import main
+
+    shutil.copytree(results / "runs", tmp_path / "runs")
+    good = sorted((tmp_path / "runs").glob("*.json"))
+    data = json.loads(good[0].read_text())
+    env_id = next(iter(data["results"]))
+    cell = next(iter(data["results"][env_id].values()))
+    copied = copy.deepcopy(data)
+    next(iter(copied["results"][env_id].values()))["episodes"] = cell["episodes"] * 51  # one cell copied 51x
+    no_results = {k: v for k, v in data.items() if k != "results"}
+    bad = {"two-bytes.json": "{]", "copied.json": json.dumps(copied), "no-results.json": json.dumps(no_results),
+           "a-list.json": "[]", "nan-rate.json": json.dumps({**data, "run_id": 7})}
+    for name, text in bad.items():
+        (tmp_path / "runs" / name).write_text(text)
+    capsys.readouterr()
+    assert main(["report", "--results", str(tmp_path)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == len(bad) and all(line.startswith("[h2r-eval] skipping result file ") for line in err), err
+    for name in bad:
+        assert sum(str(tmp_path / "runs" / name) in line for line in err) == 1, name
+    assert "repeat a seed" in next(line for line in err if "copied.json" in line)
+    board = (tmp_path / "LEADERBOARD.md").read_text()
+    assert sum(line.startswith("| oracle-state") for line in board.splitlines()) == len(good) == 2
+
+
 def _chromium():
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
