@@ -4,17 +4,22 @@ A cache entry is keyed by everything its values depend on: encoder fingerprint, 
 file's sha256), camera, image size, output (``pooled`` or ``tokens``) and augmentation (``none``). Files live
 at ``$H2R_HOME/features/<encoder>/<camera>-<size>-<output>-<augmentation>/<episode>.npy``; a second
 run with the same inputs loads them and encodes nothing.
+
+Each file has a sidecar ``<episode>.sha256`` with its hash, written with it (or, for a file cached before
+sidecars, on its first load). A cached file that does not load, has the wrong shape or dtype, or no
+longer matches its hash is named in one line and encoded again: a damaged cache never reaches a policy.
 """
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from encoders.base import Encoder
 from h2r_base.progress import progress_bar
-from h2r_base.storage import atomic_save_npy, h2r_home
+from h2r_base.storage import atomic_save_npy, atomic_write_text, file_sha256, h2r_home
 from h2r_eval.data import DemoSet, Episode
 
 ENCODE_BATCH = 64
@@ -48,12 +53,37 @@ class FeatureCache:
         if not episode.sha256:
             raise ValueError("episode has no sha256; load it through a DemoSet")
         path = self.path(encoder, episode, camera, image_size, output)
-        if path.exists():
-            return np.load(path, mmap_mode="r", allow_pickle=False)
+        cached = self.cached(path, len(episode), 3 if output == "tokens" else 2)
+        if cached is not None:
+            return cached
         feats = encode_frames(encoder, episode.pixels.get(camera), episode.state, output=output)
         self.frames_encoded += len(feats)
         atomic_save_npy(path, feats)
+        atomic_write_text(_sidecar(path), file_sha256(path) + "\n")
         return feats
+
+    @staticmethod
+    def cached(path: Path, length: int, ndim: int = 2) -> np.ndarray | None:
+        """The cached file at ``path`` if it is intact (loads; float32 with ``length`` rows and ``ndim``
+        axes; matches its sidecar hash); ``None`` if there is none or it is damaged (said in one line)."""
+        if not path.exists():
+            return None
+        try:
+            arr = np.load(path, mmap_mode="r", allow_pickle=False)
+            problem = None if arr.dtype == np.float32 and arr.ndim == ndim and len(arr) == length else (
+                f"shape {arr.shape} {arr.dtype}, expected {length} float32 rows")
+        except (OSError, ValueError, EOFError) as err:
+            problem = f"{type(err).__name__}: {str(err).splitlines()[0] if str(err) else 'unreadable'}"
+        if problem is None:
+            digest, sidecar = file_sha256(path), _sidecar(path)
+            if not sidecar.exists():  # cached before sidecars: recorded on first use
+                atomic_write_text(sidecar, digest + "\n")
+                return arr
+            if sidecar.read_text().strip() == digest:
+                return arr
+            problem = "changed since it was written (its sha256 differs from the sidecar's)"
+        print(f"[h2r-eval] cached features {path} are damaged ({problem}); encoding them again", file=sys.stderr)
+        return None
 
     def demo_features(self, encoder: Encoder, demo_set: DemoSet, cameras: tuple[str, ...], seeds: list[int],
                       *, output: str = "pooled", progress: bool = True) -> list[dict[str, np.ndarray]]:
@@ -77,6 +107,10 @@ class FeatureCache:
                 item["features"] = np.concatenate(list(per_cam.values()), axis=-1)
             out.append(item)
         return out
+
+
+def _sidecar(path: Path) -> Path:
+    return path.with_suffix(".sha256")
 
 
 def encode_frames(encoder: Encoder, frames: np.ndarray | None, states: np.ndarray, *, output: str = "pooled",

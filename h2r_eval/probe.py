@@ -188,7 +188,10 @@ def probe(encoder_names: list[str], suite: str, *, preset, tasks: list[str] | No
                                               f"make them with `{command} --encode` (or any h2r-eval run of {name} "
                                               f"on {suite} at preset {preset.name})")
                         cache.episode_features(encoder, demos.episode(s), cam, demos.meta["image_size"])
-                    parts.append(np.load(path, allow_pickle=False))
+                    arr = cache.cached(path, demos.index[str(s)]["length"])
+                    if arr is None:  # damaged (said in one line): encoded again
+                        arr = cache.episode_features(encoder, demos.episode(s), cam, demos.meta["image_size"])
+                    parts.append(np.asarray(arr))
                 feats[s] = np.concatenate(parts, axis=-1)
             y = targets[spec.env_id]
             result.r2[name][spec.env_id] = ridge_r2([feats[s] for s in fit], [y[s] for s in fit],

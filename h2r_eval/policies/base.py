@@ -16,6 +16,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
+import types
+import typing
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
@@ -30,6 +33,37 @@ from h2r_base.storage import atomic_write_json
 INPUT_KINDS = ("features", "tokens", "pixels")
 CARD_FILE = "h2r_policy.json"
 CARD_FORMAT = 2
+
+
+def _type_problem(value: Any, hint: Any) -> str | None:
+    """Why ``value`` does not fit the field type ``hint`` (int, float, bool, str, ``tuple[X, ...]``,
+    ``X | None``; other types are not checked), or ``None``. Floats must be finite; an int field takes
+    no float (``1.5``, ``1e9``) and no bool."""
+    if hint is Any:
+        return None
+    args = typing.get_args(hint)
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        problems = [_type_problem(value, a) for a in args if a is not type(None)]
+        return None if any(p is None for p in problems) else problems[0]
+    if hint is bool:
+        return None if isinstance(value, bool) else "must be true or false"
+    if hint is int:
+        return None if isinstance(value, int) and not isinstance(value, bool) else "must be a whole number"
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return "must be a number"
+        return None if math.isfinite(value) else "must be a finite number"
+    if hint is str:
+        return None if isinstance(value, str) else "must be a string"
+    if typing.get_origin(hint) is tuple:
+        if not isinstance(value, tuple):
+            return "must be a list, e.g. [256, 256]"
+        inner = args[0] if args else Any
+        return next((f"item {i}: {p}" for i, p in ((i, _type_problem(v, inner)) for i, v in enumerate(value)) if p),
+                    None)
+    return None
 
 
 @dataclass(frozen=True)
@@ -68,6 +102,11 @@ class PolicyConfig:
             raise ConfigError(f"policy '{policy}' has no option {', '.join(map(repr, unknown))} "
                               f"(its options: {', '.join(self.option_names())})")
         values = {k: tuple(v) if isinstance(v, list) else v for k, v in options.items() if k in known}
+        hints = typing.get_type_hints(type(self))
+        for k, v in values.items():
+            problem = _type_problem(v, hints.get(k, Any))
+            if problem:
+                raise ConfigError(f"policy '{policy}' option {k}={v!r}: {problem}")
         return dataclasses.replace(self, **values)
 
     def as_dict(self) -> dict[str, Any]:

@@ -45,8 +45,10 @@ class BCConfig(PolicyConfig):
     rotations) weighs as much in the loss as one that moves a lot."""
 
     def validate(self) -> BCConfig:
-        if self.epochs < 0 or self.batch_size < 2 or self.history_window < 1 or self.lr <= 0:
-            raise ConfigError("bc needs epochs >= 0, batch_size >= 2, history_window >= 1 and lr > 0")
+        if self.epochs < 0 or self.batch_size < 2 or self.history_window < 1 or not 0 < self.lr <= 1:
+            raise ConfigError("bc needs epochs >= 0, batch_size >= 2, history_window >= 1 and 0 < lr <= 1")
+        if any(h < 1 for h in self.hidden_sizes):
+            raise ConfigError(f"bc's hidden_sizes must be positive layer widths, got {list(self.hidden_sizes)}")
         return self
 
 

@@ -96,8 +96,8 @@ class ChunkedConfig(PolicyConfig):
             raise ConfigError(f"device must be auto, cpu or cuda, got '{self.device}'")
         if self.device == "cuda" and not torch.cuda.is_available():
             raise ConfigError("device cuda requested but torch sees no CUDA device")
-        if self.epochs < 0 or self.batch_size < 1 or (self.lr is not None and self.lr <= 0):
-            raise ConfigError("epochs must be >= 0, batch_size >= 1 and lr > 0")
+        if self.epochs < 0 or self.batch_size < 1 or (self.lr is not None and not 0 < self.lr <= 1):
+            raise ConfigError("epochs must be >= 0, batch_size >= 1 and 0 < lr <= 1")
         return self
 
     # --- what each policy says about itself ------------------------------------------------------

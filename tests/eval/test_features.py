@@ -65,3 +65,45 @@ def test_several_cameras_are_concatenated(tmp_path):
     one = cache.demo_features(enc, ds, ("gripperPOV",), [0], progress=False)[0]["features"]
     assert both.shape[1] == 2 * enc.dim
     np.testing.assert_array_equal(both[:, enc.dim :], one)
+
+
+@pytest.mark.parametrize("damage", ["truncated", "random bytes", "wrong shape", "zeros of the right shape"])
+def test_a_damaged_cached_file_is_named_and_encoded_again(demo_set, tmp_path, capsys, damage):
+    enc = encoders.make("random-vit-tiny", input_size=32)
+    ep = demo_set.episode(0)
+    cache = FeatureCache(tmp_path)
+    genuine = np.array(cache.episode_features(enc, ep, "corner2", 32))
+    path = cache.path(enc, ep, "corner2", 32)
+    assert path.with_suffix(".sha256").read_text().strip()
+    data = path.read_bytes()
+    if damage == "truncated":
+        path.write_bytes(data[: len(data) // 2])
+    elif damage == "random bytes":
+        path.write_bytes(np.random.default_rng(0).integers(0, 256, len(data), dtype=np.uint8).tobytes())
+    elif damage == "wrong shape":
+        np.save(path, genuine[:-3])
+    else:
+        np.save(path, np.zeros_like(genuine))
+    capsys.readouterr()
+    again = FeatureCache(tmp_path)
+    got = again.episode_features(enc, ep, "corner2", 32)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"cached features {path} are damaged" in err[0] and "encoding them again" in err[0]
+    assert again.frames_encoded == len(ep)
+    np.testing.assert_array_equal(got, genuine)
+    # healed: the next load is a hit again, silent
+    third = FeatureCache(tmp_path)
+    np.testing.assert_array_equal(third.episode_features(enc, ep, "corner2", 32), genuine)
+    assert third.frames_encoded == 0 and capsys.readouterr().err == ""
+
+
+def test_a_file_cached_before_sidecars_is_adopted_without_encoding(demo_set, tmp_path, capsys):
+    enc = encoders.make("random-vit-tiny", input_size=32)
+    ep = demo_set.episode(0)
+    FeatureCache(tmp_path).episode_features(enc, ep, "corner2", 32)
+    sidecar = FeatureCache(tmp_path).path(enc, ep, "corner2", 32).with_suffix(".sha256")
+    recorded = sidecar.read_text()
+    sidecar.unlink()
+    cache = FeatureCache(tmp_path)
+    cache.episode_features(enc, ep, "corner2", 32)
+    assert cache.frames_encoded == 0 and sidecar.read_text() == recorded and capsys.readouterr().err == ""

@@ -3,6 +3,7 @@ registered from a module of its own trains and evaluates through the harness wit
 
 from __future__ import annotations
 
+import re
 import sys
 import textwrap
 
@@ -130,3 +131,29 @@ def test_a_toy_policy_trains_and_evaluates_through_the_harness(toy_policy, tmp_p
     assert [e["seed"] for e in cell["episodes"]] == [100000, 100001] and cell["final_train_loss"] >= 0
     assert record.data["config"]["policy_settings"]["h2r/CortexBench-ButtonPress-v0"] == {"ridge": 0.01}
     assert load_actor(tmp_path / "saved" / record.id / "ButtonPress-seed0").config.ridge == 0.01
+
+
+@pytest.mark.parametrize("option,needle", [
+    ({"epochs": "abc"}, "option epochs='abc': must be a whole number"),
+    ({"history_window": 1.5}, "option history_window=1.5: must be a whole number"),
+    ({"batch_size": 1e9}, "option batch_size=1000000000.0: must be a whole number"),
+    ({"lr": float("nan")}, "option lr=nan: must be a finite number"),
+    ({"lr": 1e300}, "0 < lr <= 1"),
+    ({"hidden_sizes": "x"}, "option hidden_sizes='x': must be a list"),
+    ({"hidden_sizes": ["x"]}, "option hidden_sizes=('x',): item 0: must be a whole number"),
+    ({"normalize_actions": "maybe"}, "option normalize_actions='maybe': must be true or false"),
+    ({"epochs": True}, "must be a whole number"),
+])
+def test_an_option_of_the_wrong_type_or_range_is_one_clear_error(option, needle):
+    with pytest.raises(ConfigError, match=re.escape(needle)):
+        get_policy("bc").make_config((option, True))
+
+
+def test_options_of_the_right_type_pass():
+    options = {"epochs": 3, "lr": 1, "hidden_sizes": [8, 8], "normalize_actions": True}
+    config = get_policy("bc").make_config((options, True))
+    assert (config.epochs, config.lr, config.hidden_sizes, config.normalize_actions) == (3, 1, (8, 8), True)
+    dp = get_policy("dp").make_config(({"lr": None, "epochs": 2}, True))
+    assert dp.lr is None and dp.epochs == 2
+    with pytest.raises(ConfigError, match="option lr='fast': must be a number"):
+        get_policy("dp").make_config(({"lr": "fast"}, True))

@@ -40,6 +40,10 @@ def test_a_valid_file_is_added(result_file, tmp_path):
     (lambda d: d["fingerprints"]["assets"].update({"h2r/CortexBench-Hammer-v0": "0" * 64}), "other asset files"),
     (lambda d: d["config"]["eval_seeds"].update({"h2r/CortexBench-Hammer-v0": [1, 2]}), "canonical seeds"),
     (lambda d: d.update(run_id="x-0123456789"), "is not the id its config hashes to"),
+    # forged: the cell's episodes copied 50 times and all marked successful
+    (lambda d: d["results"]["h2r/CortexBench-Hammer-v0"]["0"].update(
+        episodes=[{**e, "success": True} for e in d["results"]["h2r/CortexBench-Hammer-v0"]["0"]["episodes"] * 50]),
+     "evaluation episodes repeat a seed"),
 ])
 def test_a_bad_file_is_one_line_exit_2_and_nothing_written(result_file, tmp_path, damage, needle):
     data = json.loads(result_file.read_text())
