@@ -359,8 +359,9 @@ def test_a_non_finite_action_is_an_error_naming_the_policy_and_step():
 def test_dp_prediction_and_lr_are_checked_and_reach_lerobot():
     with pytest.raises(ConfigError, match="prediction must be one of epsilon, sample"):
         DPConfig(prediction="velocity").validate()
-    with pytest.raises(ConfigError, match="lr > 0"):
-        DPConfig(lr=0.0).validate()
+    for lr in (0.0, 2.0):
+        with pytest.raises(ConfigError, match="0 < lr <= 1"):
+            DPConfig(lr=lr).validate()
     assert DPConfig(prediction="sample").lerobot_kwargs(8)["prediction_type"] == "sample"
     assert PRESETS["quick"].training["dp"] == {"prediction": "sample", "lr": 1e-3}
     assert "dp" not in PRESETS["paper"].training or "prediction" not in PRESETS["paper"].training["dp"]
