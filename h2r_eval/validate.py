@@ -198,22 +198,32 @@ def check_weights(names) -> None:
                               f"--encoders {','.join(n for n in names if n != name)}")
 
 
-def validate(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str] | None = None,
-             encoders: tuple[str, ...] = ENCODERS, results_dir: Path = RESULTS_DIR, policy_options=None,
-             env_options: dict | None = None, progress: bool = True, workers: int = 1, log=print) -> SuiteValidity:
-    """Run (or resume) the protocol's runs on one suite and assess them (see the module docstring)."""
+def _run_each(encoders: list[str], label: str, *, suite: str, policy: str, preset: Preset, tasks, env_options,
+              policy_options, results_dir, progress: bool, workers, log=print) -> dict[str, dict[str, Any]]:
+    """One run per encoder with the same settings, every name and weight file checked before any work;
+    their result data by encoder."""
     from h2r_eval.pipeline import RunRequest, run
 
     requests = [RunRequest(encoder=e, suite=suite, policy=policy, preset=preset, tasks=tasks,
                            env_options=dict(env_options or {}), policy_options=dict(policy_options or {}),
                            results_dir=results_dir, progress=progress, workers=workers) for e in encoders]
-    for r in requests:  # every name is checked before any work starts
+    for r in requests:
         r.validate()
     check_weights(encoders)
     runs = {}
     for r in requests:
-        log(f"[h2r-eval validate] {r.encoder} on {suite} with {policy}, preset {preset.name}")
+        log(f"{label} {r.encoder} on {suite} with {policy}, preset {preset.name}")
         runs[r.encoder] = run(r).data
+    return runs
+
+
+def validate(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str] | None = None,
+             encoders: tuple[str, ...] = ENCODERS, results_dir: Path = RESULTS_DIR, policy_options=None,
+             env_options: dict | None = None, progress: bool = True, workers: int = 1, log=print) -> SuiteValidity:
+    """Run (or resume) the protocol's runs on one suite and assess them (see the module docstring)."""
+    runs = _run_each(encoders, "[h2r-eval validate]", suite=suite, policy=policy, preset=preset, tasks=tasks,
+                     env_options=env_options, policy_options=policy_options, results_dir=results_dir,
+                     progress=progress, workers=workers, log=log)
     any_run = next(iter(runs.values()))
     settings = any_run["config"]["preset_settings"]
     experts = {env_id: expert_outcome(env_id, any_run["config"]["eval_seeds"][env_id], env_options=env_options,
@@ -415,7 +425,6 @@ def ladder(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str] |
     """
     import encoders as zoo
     from h2r_eval.distill import LADDER_FRACTIONS, distill
-    from h2r_eval.pipeline import RunRequest, run
     from h2r_eval.probe import probe
 
     env_options = dict(env_options or {})
@@ -426,15 +435,8 @@ def ladder(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str] |
     for f in LADDER_FRACTIONS:
         distill(suite, f, env_options=env_options, progress=progress, workers=workers)
     names = [*rungs, *[e for e in extra if e not in rungs]]
-    requests = [RunRequest(encoder=e, suite=suite, policy=policy, preset=preset, tasks=tasks,
-                           env_options=dict(env_options), policy_options=dict(policy_options or {}),
-                           results_dir=results_dir, progress=progress, workers=workers) for e in names]
-    for r in requests:
-        r.validate()
-    check_weights(names)
-    runs = {}
-    for r in requests:
-        log(f"[h2r-eval validate --ladder] {r.encoder} on {suite} with {policy}, preset {preset.name}")
-        runs[r.encoder] = run(r).data
+    runs = _run_each(names, "[h2r-eval validate --ladder]", suite=suite, policy=policy, preset=preset, tasks=tasks,
+                     env_options=env_options, policy_options=policy_options, results_dir=results_dir,
+                     progress=progress, workers=workers, log=log)
     result = probe(names, suite, preset=preset, tasks=tasks, env_options=env_options, progress=progress)
     return assess_ladder(suite, runs, rungs, policy=policy, preset=preset.name, probe=result)
