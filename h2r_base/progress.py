@@ -1,7 +1,11 @@
-"""Progress bars that stay quiet when nobody watches: off when asked, and off when stderr is not a terminal.
+"""Progress bars: a live bar on a terminal; in a log, a short line now and then; nothing when asked.
 
-A log file of a long run should not grow by a carriage-return update per step; ``tqdm`` writes
-them whenever it is enabled, so a bar is shown only on an interactive terminal.
+A log file of a long run should not grow by a carriage-return update per step, nor stay silent for
+ten minutes. On an interactive terminal a bar is ``tqdm``'s own. When stderr is not a terminal (a
+log file, a pipe, CI) a bar that lasts longer than :data:`LOG_INTERVAL_S` writes one plain line at
+most every :data:`LOG_INTERVAL_S` seconds (``[progress] demos h2r/…: 40/200 ep [01:02<04:08, …]``)
+and a last one when it ends; a shorter one writes nothing. ``enabled=False`` (``--no-progress``)
+writes nothing anywhere.
 """
 
 from __future__ import annotations
@@ -11,12 +15,54 @@ from collections.abc import Iterable
 from typing import Any
 
 from tqdm.auto import tqdm
+from tqdm.std import tqdm as plain_tqdm
+
+#: Seconds between two progress lines in a log (and before the first).
+LOG_INTERVAL_S = 60.0
+
+
+class _NoBareBreaks:
+    """stderr without the lone ``"\\r"`` / ``"\\n"`` tqdm writes around its bar."""
+
+    def __init__(self, stream):
+        self.stream = stream
+
+    def write(self, text: str) -> None:
+        if text not in ("", "\r", "\n"):
+            self.stream.write(text)
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+
+class LogProgress(plain_tqdm):
+    """A bar for a log: each display is one line ending in a newline (see the module's docstring)."""
+
+    def __init__(self, *args: Any, **kwargs: Any):
+        kwargs.update(file=_NoBareBreaks(sys.stderr), mininterval=LOG_INTERVAL_S, delay=LOG_INTERVAL_S,
+                      maxinterval=max(LOG_INTERVAL_S, 10.0), ascii=True, dynamic_ncols=False, leave=True,
+                      bar_format="{desc}: {n_fmt}/{total_fmt} {unit} [{elapsed}<{remaining}, {rate_fmt}]")
+        super().__init__(*args, **kwargs)
+
+    def display(self, msg: str | None = None, pos: int | None = None) -> bool:
+        line = f"[progress] {self.__str__() if msg is None else msg}".rstrip()
+        if msg == "" or line == getattr(self, "_last_line", None):  # a clear, or the end shown twice
+            return True
+        self._last_line = line
+        self.fp.write(line + "\n")
+        self.fp.flush()
+        return True
 
 
 def progress_bar(iterable: Iterable | None = None, *, enabled: bool = True, **kwargs: Any) -> tqdm:
-    """``tqdm(iterable, **kwargs)``, disabled unless ``enabled`` and stderr is a terminal.
+    """``tqdm(iterable, **kwargs)`` on a terminal, :class:`LogProgress` elsewhere, silent unless ``enabled``.
 
-    ``leave`` defaults to ``False`` (finished bars disappear); every other keyword is tqdm's.
+    ``leave`` defaults to ``False`` on a terminal (finished bars disappear); every other keyword is tqdm's.
     """
-    kwargs.setdefault("leave", False)
-    return tqdm(iterable, disable=not (enabled and sys.stderr.isatty()), **kwargs)
+    if not enabled:
+        return tqdm(iterable, disable=True, **kwargs)
+    if sys.stderr.isatty():
+        kwargs.setdefault("leave", False)
+        return tqdm(iterable, **kwargs)
+    kwargs.pop("leave", None)
+    return LogProgress(iterable, **kwargs)

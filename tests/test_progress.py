@@ -1,0 +1,30 @@
+"""Progress in a log: a plain line now and then for long work, nothing for short work or when asked."""
+
+from __future__ import annotations
+
+import time
+
+import h2r_base.progress as progress
+
+
+def test_a_long_bar_writes_a_line_now_and_then_to_a_log(monkeypatch, capsys):
+    monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.3)
+    bar = progress.progress_bar(total=8, desc="demos h2r/X", unit="ep")  # capsys: stderr is not a terminal
+    for _ in range(8):
+        time.sleep(0.1)
+        bar.update(1)
+    bar.close()
+    lines = capsys.readouterr().err.splitlines()
+    assert 2 <= len(lines) <= 4 and all(line.startswith("[progress] demos h2r/X: ") for line in lines), lines
+    assert lines[-1].startswith("[progress] demos h2r/X: 8/8 ep") and "\r" not in "".join(lines)
+    assert len(set(lines)) == len(lines), "the end is not shown twice"
+
+
+def test_short_work_and_no_progress_write_nothing(monkeypatch, capsys):
+    monkeypatch.setattr(progress, "LOG_INTERVAL_S", 5.0)
+    for _ in progress.progress_bar(range(5), desc="quick"):
+        pass
+    monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.05)
+    for _ in progress.progress_bar(range(5), desc="off", enabled=False):
+        time.sleep(0.05)
+    assert capsys.readouterr().err == ""
