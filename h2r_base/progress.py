@@ -41,15 +41,14 @@ class LogProgress(plain_tqdm):
     def __init__(self, *args: Any, **kwargs: Any):
         kwargs.update(file=_NoBareBreaks(sys.stderr), mininterval=LOG_INTERVAL_S, delay=LOG_INTERVAL_S,
                       maxinterval=max(LOG_INTERVAL_S, 10.0), ascii=True, dynamic_ncols=False, leave=True,
-                      bar_format="{desc}: {n_fmt}/{total_fmt} {unit} [{elapsed}<{remaining}, {rate_fmt}]")
+                      bar_format="{desc}: {n_fmt}/{total_fmt} {unit} [{elapsed}<{remaining}, {rate_fmt}{postfix}]")
         super().__init__(*args, **kwargs)
 
     def display(self, msg: str | None = None, pos: int | None = None) -> bool:
-        line = f"[progress] {self.__str__() if msg is None else msg}".rstrip()
-        if msg == "" or line == getattr(self, "_last_line", None):  # a clear, or the end shown twice
+        if msg == "" or self.n == getattr(self, "_shown_n", None):  # a clear, or the same count again (the end)
             return True
-        self._last_line = line
-        self.fp.write(line + "\n")
+        self._shown_n = self.n
+        self.fp.write(f"[progress] {self.__str__() if msg is None else msg}".rstrip() + "\n")
         self.fp.flush()
         return True
 

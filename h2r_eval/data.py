@@ -153,7 +153,7 @@ class DemoSet:
         """
         meta = json.loads((Path(directory) / "meta.json").read_text())
         index_path = Path(directory) / "index.json"
-        index = _read_index(index_path) if index_path.exists() else {}
+        index = _read_index(index_path)
         if index is None:
             raise DemoFileError(f"demo index {index_path} is not readable (cut short or not a mapping of seeds); "
                                 f"rerun the command that recorded {meta.get('env_id', 'these demos')} to rebuild it")

@@ -166,7 +166,8 @@ def distill_seeds(recipe: DistillRecipe, run_n_demos: int) -> list[int]:
 
     _, heldout = probe_split(run_n_demos)
     seeds = [s for s in range(max(recipe.n_demos, run_n_demos)) if s not in heldout]
-    assert all(0 <= s < EVAL_SEED_BASE for s in seeds)
+    if seeds and seeds[-1] >= EVAL_SEED_BASE:  # never: the evaluation seeds are what the encoder is judged on
+        raise ConfigError(f"seed {seeds[-1]} is an evaluation seed; distillation takes demo seeds only")
     return seeds
 
 
@@ -184,9 +185,6 @@ def load_frames(suite: str, recipe: DistillRecipe, *, env_options: dict[str, Any
         cameras, image_size, input_size, n_run = demo_plan(spec, recipe.run_preset)
         sizes.add(input_size)
         seeds = distill_seeds(recipe, n_run)
-        for s in seeds:
-            if s >= EVAL_SEED_BASE:  # never: the evaluation seeds are what the encoder is judged on
-                raise ConfigError(f"seed {s} is an evaluation seed; distillation takes demo seeds only")
         demos, _ = store.record(spec.env_id, seeds, cameras=cameras, image_size=image_size,
                                 env_options=env_options, progress=progress, workers=workers)
         frames, targets = [], []
@@ -432,14 +430,11 @@ def distill(suite: str, fraction: float = 1.0, *, recipe: DistillRecipe = RECIPE
     log(f"[distill] {name}: {run.n_frames} frames of {sum(len(t.seeds) for t in tasks)} demos, "
         f"step {run.step} -> {steps}" + (" (resumed)" if resumed else ""))
     bar = progress_bar(total=steps, initial=run.step, desc=f"distill {name}", unit="step", enabled=progress, leave=True)
-    t_train = last_line = time.perf_counter()
+    t_train = time.perf_counter()
     while run.step < steps:
         loss = run.train_step()
-        bar.update(1)
-        bar.set_postfix(loss=f"{loss:.4f}")
-        if progress and bar.disable and time.perf_counter() - last_line > 30:  # not a terminal: a line now and then
-            log(f"[distill] {name}: step {run.step}/{steps}, loss {np.mean(run.losses[-20:]):.4f}")
-            last_line = time.perf_counter()
+        bar.set_postfix(loss=f"{loss:.4f}", refresh=False)
+        bar.update(1)  # in a log: a line a minute with the loss (h2r_base.progress)
         if run.step % recipe.save_every == 0 or run.step == steps:
             run.save_state()
     bar.close()

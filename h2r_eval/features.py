@@ -54,10 +54,14 @@ class FeatureCache:
             raise ValueError("episode has no sha256; load it through a DemoSet")
         path = self.path(encoder, episode, camera, image_size, output)
         cached = self.cached(path, len(episode), 3 if output == "tokens" else 2)
-        if cached is not None:
-            return cached
+        return cached if cached is not None else self.store(encoder, episode, camera, image_size, output)
+
+    def store(self, encoder: Encoder, episode: Episode, camera: str, image_size: int,
+              output: str = "pooled") -> np.ndarray:
+        """Encode one episode's frames and cache them (file and sidecar hash), whatever is cached now."""
         feats = encode_frames(encoder, episode.pixels.get(camera), episode.state, output=output)
         self.frames_encoded += len(feats)
+        path = self.path(encoder, episode, camera, image_size, output)
         atomic_save_npy(path, feats)
         atomic_write_text(_sidecar(path), file_sha256(path) + "\n")
         return feats

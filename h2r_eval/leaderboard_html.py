@@ -131,9 +131,10 @@ def table_section(table: dict[str, Any]) -> str:
             + f'<ul class="note">{foot}</ul>')
 
 
-def leaderboard_html(results_dir: Path = RESULTS_DIR, *, allow_mismatch: bool = False) -> str:
+def leaderboard_html(results_dir: Path = RESULTS_DIR, *, allow_mismatch: bool = False,
+                     found: dict | None = None) -> str:
     parts = [f"<h1>h2r leaderboard</h1><p>{html.escape(' '.join(INTRO))}</p>"]
-    found = sections(results_dir, allow_mismatch=allow_mismatch)
+    found = sections(results_dir, allow_mismatch=allow_mismatch) if found is None else found
     parts += [suite_section(s, runs, marked) for s, (runs, marked) in found.items()]
     if not found:
         parts.append("<p>No runs yet.</p>")

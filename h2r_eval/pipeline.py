@@ -302,8 +302,8 @@ class Run:
                                 max_episode_steps=plan.preset.max_episode_steps, end_on_success=r.end_on_success,
                                 n_envs=plan.preset.n_envs, env_options=dict(r.env_options), workers=r.workers)
         return evaluate(plan.spec.env_id, self.encoder, actor, plan.eval_seeds if seeds is None else seeds, settings,
-                        finished=finished,
-                        on_episode=on_episode, progress=r.progress, desc=desc or f"eval {plan.spec.task} seed {seed}")
+                        finished=finished, on_episode=on_episode, progress=r.progress,
+                        desc=desc or f"eval {plan.spec.task} seed {seed}")
 
     def run_cell(self, plan: TaskPlan, episodes: list[dict], n_demos: int, seed: int) -> None:
         """Train, evaluate and save one (task, training seed) cell, resuming a partial one.

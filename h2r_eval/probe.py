@@ -6,8 +6,8 @@ of the recorded privileged state), fit on the preset's demo seeds less the held-
 (:func:`probe_split`) and scored as R² (the mean over the standardised target dimensions that vary,
 :func:`h2r_eval.distill.varying_dims`) on the held-out demo seeds -- never on evaluation seeds.
 The ridge penalty is chosen by leave-episodes-out cross-validation on the fit seeds. Once features
-are cached this takes seconds per encoder; it reads the
-feature cache only (``--encode`` computes what is missing first).
+are cached this takes seconds per encoder; it reads the feature cache only (``--encode`` computes
+what is missing first).
 
 State probing is what the representation-learning literature reports as predictive of policy
 success; ``h2r-eval validate --ladder`` measures that here (Spearman's rho between probe R² and
@@ -182,15 +182,13 @@ def probe(encoder_names: list[str], suite: str, *, preset, tasks: list[str] | No
                 parts = []
                 for cam in views:
                     path = cache.path(encoder, sha, cam, demos.meta["image_size"])
-                    if not path.is_file():
-                        if not encode:
-                            raise ConfigError(f"no cached features of {name} for {spec.env_id} demo seed {s} ({path}); "
-                                              f"make them with `{command} --encode` (or any h2r-eval run of {name} "
-                                              f"on {suite} at preset {preset.name})")
-                        cache.episode_features(encoder, demos.episode(s), cam, demos.meta["image_size"])
+                    if not path.is_file() and not encode:
+                        raise ConfigError(f"no cached features of {name} for {spec.env_id} demo seed {s} ({path}); "
+                                          f"make them with `{command} --encode` (or any h2r-eval run of {name} "
+                                          f"on {suite} at preset {preset.name})")
                     arr = cache.cached(path, demos.index[str(s)]["length"])
-                    if arr is None:  # damaged (said in one line): encoded again
-                        arr = cache.episode_features(encoder, demos.episode(s), cam, demos.meta["image_size"])
+                    if arr is None:  # not cached yet (--encode), or damaged (said in one line): encoded now
+                        arr = cache.store(encoder, demos.episode(s), cam, demos.meta["image_size"])
                     parts.append(np.asarray(arr))
                 feats[s] = np.concatenate(parts, axis=-1)
             y = targets[spec.env_id]

@@ -267,10 +267,10 @@ INTRO = [
 ]
 
 
-def leaderboard(results_dir: Path = RESULTS_DIR, *, allow_mismatch: bool = False) -> str:
-    """The text of ``LEADERBOARD.md``: one section per suite."""
+def leaderboard(results_dir: Path = RESULTS_DIR, *, allow_mismatch: bool = False, found: dict | None = None) -> str:
+    """The text of ``LEADERBOARD.md``: one section per suite (``found``: :func:`sections`, if read already)."""
     out = ["# h2r leaderboard", "", *INTRO, ""]
-    found = sections(results_dir, allow_mismatch=allow_mismatch)
+    found = sections(results_dir, allow_mismatch=allow_mismatch) if found is None else found
     for suite, (runs, marked) in found.items():
         out += [f"## {suite}", "", markdown_table(runs, marked), ""]
         if marked:
@@ -284,8 +284,9 @@ def write_leaderboard(results_dir: Path = RESULTS_DIR, *, allow_mismatch: bool =
     """Write ``LEADERBOARD.md`` and ``leaderboard.html``; returns their paths."""
     from h2r_eval.leaderboard_html import leaderboard_html
 
+    found = sections(results_dir, allow_mismatch=allow_mismatch)  # the result files, read and checked once
     md = Path(results_dir) / "LEADERBOARD.md"
-    atomic_write_text(md, leaderboard(results_dir, allow_mismatch=allow_mismatch))
+    atomic_write_text(md, leaderboard(results_dir, found=found))
     html = Path(results_dir) / "leaderboard.html"
-    atomic_write_text(html, leaderboard_html(results_dir, allow_mismatch=allow_mismatch))
+    atomic_write_text(html, leaderboard_html(results_dir, found=found))
     return [md, html]

@@ -219,10 +219,6 @@ def result_problem(data: Any) -> str | None:
     return None
 
 
-_SKIPPED: set[tuple[str, str]] = set()
-"""The bad result files already named in this process (a command may read its folder twice)."""
-
-
 def load_runs(results_dir: Path = RESULTS_DIR, *, warn=None) -> list[dict[str, Any]]:
     """Every result file under ``results_dir/runs`` of this schema version, oldest first.
 
@@ -240,10 +236,8 @@ def load_runs(results_dir: Path = RESULTS_DIR, *, warn=None) -> list[dict[str, A
                 continue  # another schema version: not this harness's to read
             problem = result_problem(data)
         if problem is not None:
-            if (str(p), problem) not in _SKIPPED:
-                _SKIPPED.add((str(p), problem))
-                warn(f"[h2r-eval] skipping result file {p}: {problem}; move it away, or rerun its command to "
-                     "write it again")
+            warn(f"[h2r-eval] skipping result file {p}: {problem}; move it away, or rerun its command to write it "
+                 "again")
             continue
         runs.append(data)
     return sorted(runs, key=lambda d: d.get("created", ""))

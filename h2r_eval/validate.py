@@ -392,14 +392,16 @@ def ladder_markdown(v: LadderResult, command: str | None = None) -> str:
     walls = ", ".join(f"{rung_label(e)} {v.wall_s[e] / 60:.1f} min" for e in encoders if e in v.wall_s)
     lines.append(f"Wall time per encoder: {walls}.")
     if v.sequential:
+        from h2r_eval.sequential import ALPHA, BLOCK
+
         stops = "; ".join(f"{rung_label(hi)} vs {rung_label(lo)} after {k} of {n} "
                           f"({'decided' if d.decided else 'not decided'})"
                           for (lo, hi), (k, n, d) in zip(zip(v.rungs, v.rungs[1:]), v.sequential))
         run_eps = sum(n for _, n, _ in v.sequential)
         saved = sum(n - k for k, n, _ in v.sequential)
-        lines.append(f"`--until-decided` (mixture SPRT at α 0.01, a look every 5 episodes per cell), replayed on these "
-                     f"episodes in seed order, would have stopped each adjacent comparison at: {stops} episodes per "
-                     f"cell; {saved} of {run_eps} episodes per cell and run saved "
+        lines.append(f"`--until-decided` (mixture SPRT at α {ALPHA:g}, a look every {BLOCK} episodes per cell), "
+                     f"replayed on these episodes in seed order, would have stopped each adjacent comparison at: "
+                     f"{stops} episodes per cell; {saved} of {run_eps} episodes per cell and run saved "
                      f"({100 * saved / max(1, run_eps):.0f}%).")
     reasons = []
     if not v.tau.get("pooled", float("nan")) >= LADDER_TAU:

@@ -99,8 +99,6 @@ def cmd_run(args) -> int:
             raise ConfigError(f"--until-decided compares two encoders (--encoder A,B), got {len(requests)}")
         if args.executor != "local":
             raise ConfigError("--until-decided runs with the local executor (its looks alternate the two runs)")
-        for r in requests:
-            r.until_decided = True
     for r in requests:  # every name is checked before any work starts
         r.validate()
     records = []

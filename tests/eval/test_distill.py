@@ -1,6 +1,6 @@
 """The distilled positive controls and the state probe: training frames come from demo seeds only
-(never an evaluation seed, never the probe's held-out seeds), every fraction is a snapshot of one
-resumable run, the card loads as an encoder, and the probe reads cached features only."""
+(never an evaluation seed, never the probe's held-out seeds), every fraction is its own resumable
+run, the card loads as an encoder, and the probe reads cached features only."""
 
 from __future__ import annotations
 
