@@ -10,6 +10,7 @@ from __future__ import annotations
 from encoders.base import Encoder
 from encoders.cards import Card, load_card, zoo_cards
 from encoders.checkpoints import CheckpointError, UnsafeCheckpointError
-from encoders.registry import available, make, names
+from encoders.registry import available, card_reference, check_encoder, encoder_label, make, names
 
-__all__ = ["Card", "CheckpointError", "Encoder", "UnsafeCheckpointError", "available", "load_card", "make", "names", "zoo_cards"]
+__all__ = ["Card", "CheckpointError", "Encoder", "UnsafeCheckpointError", "available", "card_reference", "check_encoder",
+           "encoder_label", "load_card", "make", "names", "zoo_cards"]

@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import partial
 from typing import Any
 
@@ -34,27 +35,65 @@ class TorchvisionResNetEncoder(TorchImageEncoder):
         return x.flatten(2).transpose(1, 2)
 
 
+#: Network builders by architecture family (the part before ``:``): ``fn(name, arch_kwargs) ->
+#: (module, encoder class, feature dim)`` (:func:`register_architecture`).
+_FAMILIES: dict[str, Callable[[str, dict[str, Any]], tuple[nn.Module, type, int]]] = {}
+
+
+def register_architecture(family: str, build: Callable[[str, dict[str, Any]], tuple[nn.Module, type, int]]) -> None:
+    """Make ``architecture = "<family>:<name>"`` buildable; ``build`` raises :class:`ConfigError` for
+    a name it does not know."""
+    if family in _FAMILIES:
+        raise ConfigError(f"architecture family '{family}' is already registered")
+    _FAMILIES[family] = build
+
+
+def architecture_families() -> list[str]:
+    """Every registered architecture family."""
+    return sorted(_FAMILIES)
+
+
+def _timm(name: str, kwargs: dict[str, Any]):
+    import timm
+
+    eps = kwargs.pop("norm_eps", None)
+    if eps is not None:
+        kwargs["norm_layer"] = partial(nn.LayerNorm, eps=eps)
+    try:
+        model = timm.create_model(name, pretrained=False, num_classes=0, **kwargs)
+    except RuntimeError as err:  # timm: "Unknown model (...)"
+        raise ConfigError(f"architecture 'timm:{name}': {err}") from None
+    return model, TimmViTEncoder, model.num_features
+
+
+def _torchvision(name: str, kwargs: dict[str, Any]):
+    import torchvision
+
+    if name not in TORCHVISION_RESNETS:
+        raise ConfigError(f"unknown architecture 'torchvision:{name}' (valid: torchvision:{'|'.join(TORCHVISION_RESNETS)})")
+    model = getattr(torchvision.models, name)(weights=None)
+    dim = model.fc.in_features
+    model.fc = nn.Identity()
+    return model, TorchvisionResNetEncoder, dim
+
+
+register_architecture("timm", _timm)
+register_architecture("torchvision", _torchvision)
+
+
+def check_architecture(architecture: str) -> str:
+    """``architecture`` if its family is registered and it names a network, else :class:`ConfigError`."""
+    family, sep, name = str(architecture).partition(":")
+    if not sep or not name or family not in _FAMILIES:
+        raise ConfigError(f"unknown architecture '{architecture}' (valid: " +
+                          ", ".join(f"{f}:<name>" for f in architecture_families()) + ")")
+    return architecture
+
+
 def build_network(architecture: str, arch_kwargs: dict[str, Any] | None = None) -> tuple[nn.Module, type, int]:
     """``(module, encoder class, feature dim)`` for an architecture string (see the module docstring)."""
-    kwargs = dict(arch_kwargs or {})
-    family, _, name = architecture.partition(":")
-    if family == "timm":
-        import timm
-
-        eps = kwargs.pop("norm_eps", None)
-        if eps is not None:
-            kwargs["norm_layer"] = partial(nn.LayerNorm, eps=eps)
-        model = timm.create_model(name, pretrained=False, num_classes=0, **kwargs)
-        return model, TimmViTEncoder, model.num_features
-    if family == "torchvision" and name in TORCHVISION_RESNETS:
-        import torchvision
-
-        model = getattr(torchvision.models, name)(weights=None)
-        dim = model.fc.in_features
-        model.fc = nn.Identity()
-        return model, TorchvisionResNetEncoder, dim
-    raise ConfigError(f"unknown architecture '{architecture}' (valid: timm:<vit name>, "
-                      f"torchvision:{'|'.join(TORCHVISION_RESNETS)})")
+    family, _, name = check_architecture(architecture).partition(":")
+    return _FAMILIES[family](name, dict(arch_kwargs or {}))
 
 
 def num_parameters(module: torch.nn.Module) -> int:

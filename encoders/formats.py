@@ -23,13 +23,13 @@ of the model that :mod:`encoders.architectures` builds (timm ViT or torchvision 
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from typing import Any
 
 import torch
 
 from encoders.checkpoints import CheckpointError
-
-FORMATS = ("mae", "mvp", "vc1", "r3m", "timm", "torchvision")
+from h2r_base.errors import ConfigError
 
 
 def _top(ckpt: dict[str, Any], key: str, fmt: str) -> dict[str, torch.Tensor]:
@@ -86,30 +86,69 @@ def hf_vit_to_timm(sd: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     return out
 
 
-def extract_state_dict(fmt: str, ckpt: dict[str, Any], *, convnet: str = "resnet") -> dict[str, torch.Tensor]:
+#: Checkpoint layouts by name: ``fn(top-level dict, card) -> state dict`` (:func:`register_format`).
+_FORMATS: dict[str, Callable[[dict[str, Any], Any], dict[str, torch.Tensor]]] = {}
+
+
+def register_format(name: str, extract: Callable[[dict[str, Any], Any], dict[str, torch.Tensor]]) -> None:
+    """Make ``format = "<name>"`` loadable: ``extract(top-level dict, card)`` returns the encoder's state
+    dict in the naming of the model :mod:`encoders.architectures` builds (raise :class:`CheckpointError`
+    when the file is not of that layout)."""
+    if name in _FORMATS:
+        raise ConfigError(f"checkpoint format '{name}' is already registered")
+    _FORMATS[name] = extract
+
+
+def format_names() -> list[str]:
+    """Every registered checkpoint format."""
+    return sorted(_FORMATS)
+
+
+def _under_model(fmt: str, drop_decoder: bool):
+    def extract(ckpt, card):
+        sd = _top(ckpt, "model", fmt)
+        return _drop_mae_decoder(sd) if drop_decoder else sd
+    return extract
+
+
+def _r3m(ckpt, card):
+    sd = _top(ckpt, "r3m", "r3m")
+    sd = {k.removeprefix("module."): v for k, v in sd.items()}
+    sd = {k: v for k, v in sd.items() if not k.startswith(("lang_enc.", "lang_rew."))}
+    if any(not k.startswith("convnet.") for k in sd):
+        others = sorted(k for k in sd if not k.startswith("convnet."))
+        raise CheckpointError(f"not an R3M checkpoint: entries outside convnet/lang heads: {others[:8]}")
+    sd = {k[len("convnet."):]: v for k, v in sd.items()}
+    return hf_vit_to_timm(sd) if getattr(card, "convnet", "resnet") == "hf-vit" else sd
+
+
+def _plain(ckpt, card):
+    for key in ("state_dict", "model"):
+        if key in ckpt and isinstance(ckpt[key], dict):
+            return dict(ckpt[key])
+    return {k: v for k, v in ckpt.items() if isinstance(v, torch.Tensor)}
+
+
+for _name, _fn in (("mae", _under_model("mae", True)), ("vc1", _under_model("vc1", True)),
+                   ("mvp", _under_model("mvp", False)), ("r3m", _r3m), ("timm", _plain), ("torchvision", _plain)):
+    register_format(_name, _fn)
+
+
+def check_format(fmt: str) -> str:
+    """``fmt`` if it is registered, else :class:`ConfigError` naming the valid ones."""
+    if fmt not in _FORMATS:
+        raise ConfigError(f"unknown checkpoint format '{fmt}' (valid: {', '.join(format_names())})")
+    return fmt
+
+
+def extract_state_dict(fmt: str, ckpt: dict[str, Any], *, card: Any = None) -> dict[str, torch.Tensor]:
     """The encoder's state dict from a checkpoint of layout ``fmt`` (see the module docstring).
 
     Args:
-        fmt: One of :data:`FORMATS`.
+        fmt: A registered format (:func:`format_names`).
         ckpt: The file's top-level dict.
-        convnet: For ``r3m``: ``"resnet"`` (torchvision) or ``"hf-vit"`` (Hugging Face ViTModel).
+        card: The encoder's card (``convnet`` tells R3M's ResNet from its Hugging Face ViT).
     """
-    if fmt == "mae" or fmt == "vc1":
-        return _drop_mae_decoder(_top(ckpt, "model", fmt))
-    if fmt == "mvp":
-        return _top(ckpt, "model", fmt)
-    if fmt == "r3m":
-        sd = _top(ckpt, "r3m", fmt)
-        sd = {k[len("module."):] if k.startswith("module.") else k: v for k, v in sd.items()}
-        sd = {k: v for k, v in sd.items() if not k.startswith(("lang_enc.", "lang_rew."))}
-        if any(not k.startswith("convnet.") for k in sd):
-            others = sorted(k for k in sd if not k.startswith("convnet."))
-            raise CheckpointError(f"not an R3M checkpoint: entries outside convnet/lang heads: {others[:8]}")
-        sd = {k[len("convnet."):]: v for k, v in sd.items()}
-        return hf_vit_to_timm(sd) if convnet == "hf-vit" else sd
-    if fmt in ("timm", "torchvision"):
-        for key in ("state_dict", "model"):
-            if key in ckpt and isinstance(ckpt[key], dict):
-                return dict(ckpt[key])
-        return {k: v for k, v in ckpt.items() if isinstance(v, torch.Tensor)}
-    raise CheckpointError(f"unknown checkpoint format '{fmt}' (valid: {', '.join(FORMATS)})")
+    if fmt not in _FORMATS:
+        raise CheckpointError(f"unknown checkpoint format '{fmt}' (valid: {', '.join(format_names())})")
+    return _FORMATS[fmt](ckpt, card)

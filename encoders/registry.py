@@ -1,17 +1,20 @@
 """The encoder registry: ``encoders.make(name_or_card)`` and the listing behind ``h2r-eval encoders``.
 
 Names resolve to the built-in encoders (``random-*``, ``oracle-state``), to a card under
-``encoders/zoo/`` or to one the harness built under ``$H2R_HOME/cards/`` (the distilled positive
-controls); a path to a ``.toml`` card file works too.
+``encoders/zoo/`` or to a card outside the package (:func:`encoders.cards.user_cards`: the harness's own
+under ``$H2R_HOME/cards/``, ``$H2R_CARDS`` folders, ``h2r.encoders`` plugins); a path to a ``.toml``
+card file works wherever a name does (:func:`check_encoder`, :func:`card_reference`).
 """
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from encoders.base import Encoder
-from encoders.cards import Card, load_card, local_cards, zoo_cards
+from encoders.cards import Card, load_card, user_cards, zoo_cards
 from encoders.checkpoints import CheckpointError, load_strict, read_checkpoint, record_first_load, verify_sha256
 from h2r_base.errors import ConfigError, UnknownNameError
 
@@ -38,17 +41,85 @@ def _builtin_entries() -> dict[str, EncoderEntry]:
 
 
 def all_cards() -> dict[str, Card]:
-    """The zoo's cards and the ones built here (``$H2R_HOME/cards/``), by name.
+    """The zoo's cards and those outside the package (:func:`encoders.cards.user_cards`), by name.
 
     Raises:
-        ConfigError: a card built here takes the name of a built-in encoder or a zoo card.
+        ConfigError: a card outside the package takes the name of a built-in encoder, a zoo card or
+            another card.
     """
-    zoo, local = zoo_cards(), local_cards()
-    for name, card in local.items():
-        if name in zoo or name in _builtin_entries():
-            raise ConfigError(f"card {card.path}: '{name}' is already the name of a "
-                              f"{'zoo card' if name in zoo else 'built-in encoder'}; rename or remove the file")
-    return {**zoo, **local}
+    zoo, local = zoo_cards(), user_cards()
+    for name, (card, origin) in local.items():
+        _check_free(name, card.path or origin, zoo)
+    return {**zoo, **{name: card for name, (card, _) in local.items()}}
+
+
+def _check_free(name: str, where: str, zoo: dict[str, Card]) -> None:
+    if name in zoo or name in _builtin_entries():
+        raise ConfigError(f"card {where}: '{name}' is already the name of a "
+                          f"{'zoo card' if name in zoo else 'built-in encoder'}; rename it")
+
+
+def is_card_file(name_or_path: str | Path) -> bool:
+    """Whether ``--encoder`` got a card file (``*.toml``) rather than a registered name."""
+    return str(name_or_path).endswith(".toml")
+
+
+def card_reference(name_or_path: str | Path) -> dict[str, Any] | None:
+    """For a card file: ``{"name", "path", "sha256"}`` (the card's own name, its absolute path and the
+    file's hash: what a result's fingerprint records); ``None`` for a registered name.
+
+    Raises:
+        ConfigError: the file is missing or not a valid card, or its name is already registered.
+    """
+    if not is_card_file(name_or_path):
+        return None
+    path = Path(name_or_path).expanduser().resolve()
+    if not path.is_file():
+        raise ConfigError(f"card file {name_or_path} not found")
+    card = load_card(path)
+    registered = all_cards()
+    other = registered.get(card.name)
+    if card.name in _builtin_entries() or (other is not None and other.path != str(path)):
+        what = "a built-in encoder" if other is None else f"the card {other.path}"
+        raise ConfigError(f"card {path}: '{card.name}' is already the name of {what}; rename it")
+    return {"name": card.name, "path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+
+
+def encoder_label(name_or_path: str | Path) -> str:
+    """The name an encoder goes by in results and tables: a card file's ``name``, else the name itself."""
+    ref = card_reference(name_or_path)
+    return ref["name"] if ref else str(name_or_path)
+
+
+def check_encoder(name_or_path: str | Path, checkpoint: str | Path | None = None) -> str:
+    """Check, before any work, that ``name_or_path`` can be built: a registered name or a valid card file,
+    supported, with its weights present (or ``checkpoint``). Returns its :func:`encoder_label`.
+
+    Raises:
+        UnknownNameError: an unregistered name (with the closest match).
+        ConfigError / CheckpointError: a bad card, an unsupported encoder, missing weights.
+    """
+    label = encoder_label(name_or_path)
+    card = resolve_card(name_or_path)
+    if card is None:
+        return label
+    _check_supported(card)
+    path = Path(checkpoint) if checkpoint is not None else card.weights_path
+    if not path.is_file():
+        raise _missing_weights(card, path)
+    return label
+
+
+def _check_supported(card: Card) -> None:
+    if card.status != "ok":
+        raise ConfigError(f"encoder '{card.name}' ({card.architecture}) is not supported by this harness yet: "
+                          f"{card.description}")
+
+
+def _missing_weights(card: Card, path: Path) -> CheckpointError:
+    hint = f"; build it with `{card.build_command}`" if card.build_command else ""
+    return CheckpointError(f"weights for '{card.name}' not found at {path}: put the file there (or set "
+                           f"$H2R_WEIGHTS, or pass checkpoint=...){hint}; source: {card.source}")
 
 
 def names() -> list[str]:
@@ -74,8 +145,11 @@ def resolve_card(name_or_card: str | Card) -> Card | None:
     cards = all_cards()
     if name_or_card in cards:
         return cards[name_or_card]
-    if str(name_or_card).endswith(".toml"):
-        return load_card(name_or_card)
+    if is_card_file(name_or_card):
+        path = Path(name_or_card).expanduser()
+        if not path.is_file():
+            raise ConfigError(f"card file {name_or_card} not found")
+        return load_card(path.resolve())
     raise UnknownNameError("encoder", str(name_or_card), names())
 
 
@@ -112,19 +186,13 @@ def make_from_card(card: Card, checkpoint: str | Path | None = None, *, device=N
     from encoders.architectures import build_network
     from encoders.formats import extract_state_dict
 
-    if card.status != "ok":
-        raise ConfigError(f"encoder '{card.name}' ({card.architecture}) is not supported by this harness yet: "
-                          f"{card.description}")
+    _check_supported(card)
     path = Path(checkpoint) if checkpoint is not None else card.weights_path
     if not path.is_file():
-        hint = f"; build it with `{card.build_command}`" if card.build_command else ""
-        raise CheckpointError(
-            f"weights for '{card.name}' not found at {path}: put the file there (or set $H2R_WEIGHTS, or pass "
-            f"checkpoint=...){hint}; source: {card.source}"
-        )
+        raise _missing_weights(card, path)
     digest = verify_sha256(path, card.sha256 or None, label=card.name)
     ckpt = read_checkpoint(path)
-    state_dict = extract_state_dict(card.format, ckpt, convnet=card.convnet)
+    state_dict = extract_state_dict(card.format, ckpt, card=card)
     model, encoder_cls, dim = build_network(card.architecture, card.arch_kwargs)
     load_strict(model, state_dict, source=f"{path} ({card.format} layout)")
     if not card.sha256:

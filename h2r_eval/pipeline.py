@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from h2r_base.errors import ConfigError, UnknownNameError
+from h2r_base.errors import ConfigError
 from h2r_base.storage import h2r_home
 from h2r_envs.core import check_choice, check_env_options, env_option_defaults
 from h2r_envs.lighting import LIGHTING_MODES
@@ -75,6 +75,14 @@ class RunRequest:
     trained policy) for a later call (what :func:`h2r_eval.sequential.run_until_decided` steps)."""
     source: dict[str, Any] | None = field(default=None, init=False, repr=False)
     """Set by :meth:`validate`: what the imported file is (``None`` for expert demos)."""
+    encoder_card: dict[str, Any] | None = field(default=None, init=False, repr=False)
+    """Set by :meth:`validate` when ``encoder`` is a card file: its name, path and hash (part of the
+    result's configuration; ``None`` for a registered name)."""
+
+    @property
+    def encoder_name(self) -> str:
+        """The encoder's name in results and tables (a card file's ``name``)."""
+        return self.encoder_card["name"] if self.encoder_card else self.encoder
 
     def specs(self) -> list[TaskSpec]:
         return suite_specs(self.suite, self.tasks)
@@ -96,8 +104,8 @@ class RunRequest:
         check_choice("demo lighting", self.demo_lighting, LIGHTING_MODES)
         if self.eval_every is not None and self.eval_every <= 0:
             raise ConfigError(f"eval_every must be a positive number of epochs, got {self.eval_every}")
-        if self.encoder not in encoders.names():
-            raise UnknownNameError("encoder", self.encoder, encoders.names())
+        encoders.check_encoder(self.encoder, self.checkpoint)
+        self.encoder_card = encoders.card_reference(self.encoder)
         specs = self.specs()
         for spec in specs:
             for cam in self.cameras or ():
@@ -176,7 +184,7 @@ class Run:
         self.encoder = encoders.make(request.encoder, request.checkpoint,
                                      input_size=self.plans[0].preset.encoder_input_size)
         if not self.encoder.needs_pixels and any(p.policy_config.reads != "features" for p in self.plans):
-            raise ConfigError(f"{request.encoder} reads no pixels: it has neither spatial tokens nor a network "
+            raise ConfigError(f"{request.encoder_name} reads no pixels: it has neither spatial tokens nor a network "
                               f"to fine-tune")
         self.record = RunRecord(self._config(), request.results_dir)
         self.stack = {"packages": package_versions([p.spec for p in self.plans]),
@@ -207,8 +215,9 @@ class Run:
         r = self.request
         by_task = {p.spec.env_id: p for p in self.plans}
         return {
-            "encoder": r.encoder,
+            "encoder": r.encoder_name,
             "encoder_fingerprint": self.encoder.fingerprint,
+            **({"encoder_card": r.encoder_card} if r.encoder_card else {}),
             "suite": r.suite,
             "policy": r.policy,
             "preset": r.preset.name,

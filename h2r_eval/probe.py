@@ -143,11 +143,7 @@ def probe(encoder_names: list[str], suite: str, *, preset, tasks: list[str] | No
 
     env_options = dict(env_options or {})
     specs = suite_specs(suite, tasks)
-    for name in encoder_names:
-        if name not in encoders.names():
-            from h2r_base.errors import UnknownNameError
-
-            raise UnknownNameError("encoder", name, encoders.names())
+    labels = {name: encoders.check_encoder(name) for name in encoder_names}  # names or card files
     command = command or f"h2r-eval probe --encoder {','.join(encoder_names)} --suite {suite} --preset {preset.name}"
     cache = FeatureCache()
     plans = []
@@ -172,7 +168,8 @@ def probe(encoder_names: list[str], suite: str, *, preset, tasks: list[str] | No
         t0 = time.perf_counter()
         input_sizes = {p.encoder_input_size for _, p, _, _ in plans}
         encoder = encoders.make(name, input_size=input_sizes.pop() if len(input_sizes) == 1 else None)
-        result.r2[name] = {}
+        label = labels[name]
+        result.r2[label] = {}
         for spec, p, cams, demos in plans:
             fit, held = result.seeds[spec.env_id]
             feats = {}
@@ -183,7 +180,7 @@ def probe(encoder_names: list[str], suite: str, *, preset, tasks: list[str] | No
                 for cam in views:
                     path = cache.path(encoder, sha, cam, demos.meta["image_size"])
                     if not path.is_file() and not encode:
-                        raise ConfigError(f"no cached features of {name} for {spec.env_id} demo seed {s} ({path}); "
+                        raise ConfigError(f"no cached features of {label} for {spec.env_id} demo seed {s} ({path}); "
                                           f"make them with `{command} --encode` (or any h2r-eval run of {name} "
                                           f"on {suite} at preset {preset.name})")
                     arr = cache.cached(path, demos.index[str(s)]["length"])
@@ -192,8 +189,8 @@ def probe(encoder_names: list[str], suite: str, *, preset, tasks: list[str] | No
                     parts.append(np.asarray(arr))
                 feats[s] = np.concatenate(parts, axis=-1)
             y = targets[spec.env_id]
-            result.r2[name][spec.env_id] = ridge_r2([feats[s] for s in fit], [y[s] for s in fit],
+            result.r2[label][spec.env_id] = ridge_r2([feats[s] for s in fit], [y[s] for s in fit],
                                                     np.concatenate([feats[s] for s in held]),
                                                     np.concatenate([y[s] for s in held]))
-        result.seconds[name] = time.perf_counter() - t0
+        result.seconds[label] = time.perf_counter() - t0
     return result

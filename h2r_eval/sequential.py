@@ -112,4 +112,4 @@ def run_until_decided(a, b, *, alpha: float = ALPHA, block: int = BLOCK, log=pri
     a.eval_limit = b.eval_limit = None
     note = {"decided": d.decided, "e_value": d.e_value, "alpha": alpha, "test": "mixture SPRT on discordant pairs",
             "reason": d.reason}
-    return close_early(a, {**note, "versus": b.encoder}), close_early(b, {**note, "versus": a.encoder})
+    return close_early(a, {**note, "versus": b.encoder_name}), close_early(b, {**note, "versus": a.encoder_name})

@@ -207,13 +207,13 @@ def _run_each(encoders: list[str], label: str, *, suite: str, policy: str, prese
     requests = [RunRequest(encoder=e, suite=suite, policy=policy, preset=preset, tasks=tasks,
                            env_options=dict(env_options or {}), policy_options=dict(policy_options or {}),
                            results_dir=results_dir, progress=progress, workers=workers) for e in encoders]
+    check_weights(encoders)
     for r in requests:
         r.validate()
-    check_weights(encoders)
     runs = {}
     for r in requests:
-        log(f"{label} {r.encoder} on {suite} with {policy}, preset {preset.name}")
-        runs[r.encoder] = run(r).data
+        log(f"{label} {r.encoder_name} on {suite} with {policy}, preset {preset.name}")
+        runs[r.encoder_name] = run(r).data
     return runs
 
 

@@ -97,6 +97,23 @@ def _option(text: str) -> tuple[str, object]:
         return key, value
 
 
+def _add_cards(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--cards", type=Path, action="append", default=[], metavar="DIR",
+                   help="also read the encoder cards in this folder (repeatable; sets $H2R_CARDS for the workers)")
+
+
+def _use_cards(folders: list[Path]) -> None:
+    """Put ``--cards`` folders in front of ``$H2R_CARDS`` (env workers and Ray inherit it)."""
+    from encoders.cards import CARDS_ENV
+    from h2r_base.errors import ConfigError
+
+    for folder in folders:
+        if not folder.is_dir():
+            raise ConfigError(f"--cards {folder}: not a folder")
+    old = [p for p in os.environ.get(CARDS_ENV, "").split(os.pathsep) if p]
+    os.environ[CARDS_ENV] = os.pathsep.join([str(f.resolve()) for f in folders] + old)
+
+
 def _add_common(p: argparse.ArgumentParser, *, suite_required: bool) -> None:
     p.add_argument("--suite", required=suite_required, help="suite name, e.g. cortexbench (see h2r-eval envs)")
     p.add_argument("--tasks", nargs="+", help="task names (Assembly) or ids; default: the whole suite")
@@ -111,7 +128,8 @@ def _add_common(p: argparse.ArgumentParser, *, suite_required: bool) -> None:
 
 def _add_run(sub) -> None:
     run = sub.add_parser("run", help="demos -> features -> policy -> evaluation -> results (the default)")
-    run.add_argument("--encoder", required=True, type=_csv_list, help="encoder name(s), comma-separated")
+    run.add_argument("--encoder", required=True, type=_csv_list,
+                     help="encoder name(s) or card file(s) (my.toml), comma-separated")
     run.add_argument("--policy", default="bc", help="policy name (default: bc; see h2r-eval policies)")
     run.add_argument("--seeds", type=_seeds, help="training seeds, e.g. 0,1,2 (default: the preset's)")
     run.add_argument("--checkpoint", help="weights file for the encoder")
@@ -149,6 +167,7 @@ def _add_run(sub) -> None:
                           "and episodes do not depend on it")
     _add_executor(run)
     _add_common(run, suite_required=True)
+    _add_cards(run)
 
 
 def _add_executor(p: argparse.ArgumentParser) -> None:
@@ -234,6 +253,7 @@ def _add_table(sub) -> None:
     tab.add_argument("--allow-mismatch", action="store_true", help="show runs with different fingerprints, marked")
     tab.add_argument("--no-run", action="store_true", help="only show what results/ holds")
     _add_executor(tab)
+    _add_cards(tab)
     tab.add_argument("--results", type=Path, default=Path("results"), help="results directory (default: results)")
     tab.add_argument("--no-progress", action="store_true")
 
@@ -256,11 +276,13 @@ def _add_validate(sub) -> None:
                           "the probe's R² and its Spearman rho against success; --encoders then names encoders run "
                           "beside the ladder (default: sim-mae-tiny when its weights are here)")
     _add_common(val, suite_required=True)
+    _add_cards(val)
 
 
 def _add_probe(sub) -> None:
     pro = sub.add_parser("probe", help="rollout-free: ridge probe from cached demo features to the task state, R²")
-    pro.add_argument("--encoder", required=True, type=_csv_list, help="encoder name(s), comma-separated")
+    pro.add_argument("--encoder", required=True, type=_csv_list,
+                     help="encoder name(s) or card file(s) (my.toml), comma-separated")
     pro.add_argument("--env-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
                      help="an env option of the demos, as the run used (e.g. action_mode=delta)")
     pro.add_argument("--demo-density", choices=("sparse", "dense"), help="RLBench: keyframe or dense demos")
@@ -268,6 +290,7 @@ def _add_probe(sub) -> None:
                      help="record the missing demos and encode the missing features first (default: cache only)")
     pro.add_argument("--out", type=Path, help="also write the Markdown table to this file")
     _add_common(pro, suite_required=True)
+    _add_cards(pro)
 
 
 def _add_power(sub) -> None:
@@ -301,7 +324,7 @@ def build_parser() -> argparse.ArgumentParser:
     envs.add_argument("--env-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
                       help="an env constructor option for the expert runs, e.g. action_mode=delta (rlbench)")
     envs.add_argument("--no-progress", action="store_true")
-    sub.add_parser("encoders", help="list registered encoders and whether their weights are present")
+    _add_cards(sub.add_parser("encoders", help="list registered encoders and whether their weights are present"))
     sub.add_parser("policies", help="list registered policies and their settings (defaults)")
     doc = sub.add_parser("doctor", help="check GL, pinned versions, disk, CUDA; measure env speed per suite")
     doc.add_argument("--suite", action="append", dest="suites", metavar="SUITE",
@@ -352,6 +375,7 @@ def _main(argv: list[str] | None = None) -> int:
         from h2r_eval.cli import commands
 
         torch.set_num_threads(threads)
+        _use_cards(getattr(args, "cards", []))
         rc = commands.COMMANDS[args.command](args)
     except H2RError as err:
         print(f"h2r-eval: error: {err}", file=sys.stderr)

@@ -105,13 +105,13 @@ def cmd_run(args) -> int:
     if args.until_decided:
         from h2r_eval.sequential import run_until_decided
 
-        print(f"[h2r-eval] {requests[0].encoder} and {requests[1].encoder} on {args.suite} with {args.policy}, preset "
+        print(f"[h2r-eval] {requests[0].encoder_name} and {requests[1].encoder_name} on {args.suite} with {args.policy}, preset "
               f"{preset.name}, until decided", flush=True)
         done = run_until_decided(*requests, log=lambda text: print(text, flush=True))
     else:
         done = []
         for r in requests:
-            print(f"[h2r-eval] {r.encoder} on {r.suite} with {r.policy}, preset {preset.name}", flush=True)
+            print(f"[h2r-eval] {r.encoder_name} on {r.suite} with {r.policy}, preset {preset.name}", flush=True)
             done.append(execute(r))
     for rec in done:
         c = rec.data["counters"]

@@ -92,7 +92,7 @@ def plan_rows(spec: TableSpec, *, rows: list[str] | None = None, stand_ins: dict
 
     Args:
         rows: Only these row labels (default: all).
-        stand_ins: Row label -> built-in encoder run in place of a card whose weights are missing;
+        stand_ins: Row label -> encoder (a name or a card file) run in place of a card whose weights are missing;
             key ``None`` for every such row.
     """
     import encoders
@@ -101,7 +101,7 @@ def plan_rows(spec: TableSpec, *, rows: list[str] | None = None, stand_ins: dict
     for label in rows or ():
         check_choice(f"row of {spec.table}", label, labels)
     for label, e in stand_ins.items():
-        check_choice("stand-in encoder", e, encoders.names())
+        encoders.check_encoder(e)  # a registered name or a card file, its weights here
         if label is not None:
             check_choice(f"row of {spec.table}", label, labels)
     out = []
@@ -121,7 +121,7 @@ def plan_rows(spec: TableSpec, *, rows: list[str] | None = None, stand_ins: dict
             elif card.weights_path.is_file():
                 row.encoder = card.name
             elif stand_in:
-                row.encoder, row.stand_in = stand_in, stand_in
+                row.encoder, row.stand_in = stand_in, encoders.encoder_label(stand_in)
             else:
                 row.status = f"missing: put the weights of {card.name} at {card.weights_path}"
             out.append(row)
