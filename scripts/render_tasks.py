@@ -2,7 +2,7 @@
 
     python scripts/render_tasks.py [--suite rlbench] [--size 128] [--lighting default[,disturbed]] [--out docs/tasks]
 
-Writes ``<out>/<suite>/<Task>.png`` per task of the suite, one row per lighting mode (the README shows the
+Writes ``<out>/<suite>/<Task>.png`` per task of the suite, one row per lighting mode (the pages of docs/tasks/ show the
 RLBench ones, and the UR5 replicas under ``default`` and ``disturbed`` lighting).
 """
 

@@ -59,7 +59,8 @@ class RobomimicTask:
     """The rubric of one step, from the readout and the robosuite env."""
 
 
-def _declare(task: str, instruction: str, sim: RobomimicTask, subgoals: tuple[str, ...]) -> TaskSpec:
+def _declare(task: str, instruction: str, sim: RobomimicTask, subgoals: tuple[str, ...],
+             cameras: tuple[str, ...] = CAMERAS) -> TaskSpec:
     return register_task(TaskSpec(
         env_id=f"h2r/Robomimic-{task}-v0",
         suite="robomimic",
@@ -67,7 +68,7 @@ def _declare(task: str, instruction: str, sim: RobomimicTask, subgoals: tuple[st
         entry_point="h2r_envs.robomimic.env:RobomimicEnv",
         expert=f"h2r_envs.robomimic.expert:{task}Expert",
         simulator=f"robosuite 1.5.1 `{sim.robosuite_env}` (Panda, OSC pose)",
-        cameras=CAMERAS,
+        cameras=cameras,
         default_cameras=("agentview", "robot0_eye_in_hand"),
         max_episode_steps=400,  # robomimic's rollout horizon
         instruction=instruction,
@@ -99,7 +100,7 @@ LIFT = _declare("Lift", "lift the cube", RobomimicTask(
 MOVE_CAN = _declare("MoveCan", "move the can into its bin", RobomimicTask(
     "PickPlaceCan", object_body=lambda rs: rs.obj_body_id["Can"],
     object_geoms=lambda rs: [g for o in rs.objects for g in o.contact_geoms], subgoals=_movecan_subgoals),
-    ("grasped", "can_picked"))
+    ("grasped", "can_picked"), cameras=tuple(c for c in CAMERAS if c != "sideview"))  # PickPlace has no sideview
 SQUARE = _declare("Square", "put the square nut onto the square peg", RobomimicTask(
     "NutAssemblySquare", object_body=lambda rs: rs.obj_body_id["SquareNut"],
     object_geoms=lambda rs: [g for n in rs.nuts for g in n.contact_geoms], subgoals=_square_subgoals),

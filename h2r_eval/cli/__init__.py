@@ -14,7 +14,7 @@
     h2r-eval power [--delta D] [--episodes N] [--discordance d] [--alpha 0.05] [--power 0.8]
     h2r-eval report [--allow-mismatch]
     h2r-eval submit RESULT.json
-    h2r-eval envs [--suite S] [--tag T] [--episodes 20]
+    h2r-eval envs [--suite S] [--tag T] [--episodes 20] [--record] | --markdown
     h2r-eval encoders
     h2r-eval policies
     h2r-eval pretrain [--method mae|r3m] [--preset P] [--data DIR] ...
@@ -323,6 +323,11 @@ def build_parser() -> argparse.ArgumentParser:
     envs.add_argument("--episodes", type=_positive, default=20, help="expert episodes per task (default 20)")
     envs.add_argument("--env-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
                       help="an env constructor option for the expert runs, e.g. action_mode=delta (rlbench)")
+    envs.add_argument("--markdown", action="store_true",
+                      help="print the task catalogue (docs/tasks/README.md) from the registry and the recorded "
+                           "expert figures; runs nothing")
+    envs.add_argument("--record", action="store_true",
+                      help="store the measured expert figures for the catalogue (h2r_eval/expert_figures.json)")
     envs.add_argument("--no-progress", action="store_true")
     _add_cards(sub.add_parser("encoders", help="list registered encoders and whether their weights are present"))
     sub.add_parser("policies", help="list registered policies and their settings (defaults)")

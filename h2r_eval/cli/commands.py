@@ -278,6 +278,11 @@ def cmd_envs(args) -> int:
     from h2r_envs.specs import all_specs, suite_specs, tags
     from h2r_eval.expert_stats import measure_expert
 
+    if args.markdown:
+        from h2r_eval.catalogue import catalogue_markdown
+
+        print(catalogue_markdown(), end="")
+        return 0
     specs = suite_specs(args.suite) if args.suite else all_specs()
     if args.tag:
         check_choice("tag", args.tag, tags())
@@ -297,6 +302,12 @@ def cmd_envs(args) -> int:
               f"({100 * stats['rate']:.0f}%), mean length {stats['mean_length']:.0f}, {stats['ms_per_step']:.2f} ms/step, "
               f"{stats['s_per_episode']:.2f} s/episode",
               flush=True)
+        if args.record:
+            from h2r_eval.catalogue import FIGURES, record_figures
+
+            record_figures(spec.env_id, options, stats)
+    if args.record:
+        print(f"[h2r-eval] recorded in {FIGURES}; regenerate the catalogue: h2r-eval envs --markdown > docs/tasks/README.md")
     return 0
 
 

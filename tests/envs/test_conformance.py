@@ -130,3 +130,18 @@ def test_sb3_ppo_trains_through_the_flat_wrapper():
         assert env.action_space.contains(action.astype(np.float32))
     finally:
         env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_every_declared_camera_renders(env_id):
+    """Every camera the spec lists (not only the defaults) exists in the scene and draws a frame."""
+    spec = get_spec(env_id)
+    env = gym.make(env_id, cameras=spec.cameras, image_size=16)
+    try:
+        obs, _ = env.reset(seed=0)
+        assert set(obs["pixels"]) == set(spec.cameras)
+        for cam, frame in obs["pixels"].items():
+            assert frame.shape == (16, 16, 3) and frame.dtype == np.uint8, cam
+            assert frame.std() > 0, f"{cam}: a blank frame"
+    finally:
+        env.close()
