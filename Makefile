@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.h2r-installed
 UV     := $(BIN)/uv
 export MUJOCO_GL ?= egl
 
-.PHONY: setup browser demo test test-all bench lock clean
+.PHONY: setup browser demo lint test test-all bench lock clean
 
 $(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
@@ -35,10 +35,16 @@ demo: setup
 	$(BIN)/h2r-eval pretrain --preset sim-mae-tiny
 	$(BIN)/h2r-eval --encoder sim-mae-tiny,random-vit-tiny --suite cortexbench --policy bc --preset quick
 
+# ruff over every Python file and mypy over the packages (both pinned in requirements.lock, configured
+# in pyproject.toml); make test runs it first and stops on a finding.
+lint: setup
+	$(BIN)/ruff check .
+	$(BIN)/mypy encoders h2r_base h2r_envs h2r_eval
+
 # Two pytest-xdist workers (TEST_WORKERS=0: serially); tests/conftest.py gives each one torch thread.
 TEST_WORKERS ?= 2
 
-test: setup browser
+test: setup browser lint
 	$(BIN)/python -m pytest -q -n $(TEST_WORKERS)
 
 test-all: setup browser

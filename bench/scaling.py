@@ -99,7 +99,7 @@ def main() -> None:
                 t = result.timings
                 print(f"  {suite} workers={workers}: {times[workers][-1]:.1f} s (sim {t.sim:.1f}, render {t.render:.1f}, "
                       f"encode {t.encode:.1f}, policy {t.policy:.1f})", flush=True)
-        outcome = lambda eps: [(e["success"], e["length"], round(e["return"], 9)) for e in eps]  # noqa: E731
+        outcome = lambda eps: [(e["success"], e["length"], round(e["return"], 9)) for e in eps]
         assert outcome(episodes[1]) == outcome(episodes[args.workers]), "the episodes must not depend on the workers"
         peer, ours = statistics.median(times[1]), statistics.median(times[args.workers])
         print(f"{suite}: {args.workers} workers {3600 * args.episodes / ours:.0f} episodes/h, 1 worker "

@@ -52,7 +52,7 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
 
         try:
             return load_file(str(path), device="cpu")
-        except Exception as err:  # safetensors raises its own error types
+        except Exception as err:  # noqa: BLE001  (safetensors raises its own error types)
             raise CheckpointError(f"{path}: not a readable safetensors file ({err})") from None
     try:
         with torch.serialization.safe_globals(list(SAFE_GLOBALS)):

@@ -136,7 +136,7 @@ def available() -> list[EncoderEntry]:
     return [e for _, e in sorted(out.items())]
 
 
-def resolve_card(name_or_card: str | Card) -> Card | None:
+def resolve_card(name_or_card: str | Path | Card) -> Card | None:
     """The card for a zoo name, a ``.toml`` path or a :class:`Card`; ``None`` for a built-in name."""
     if isinstance(name_or_card, Card):
         return name_or_card

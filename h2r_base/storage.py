@@ -67,7 +67,7 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 def atomic_save_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
     """``np.savez_compressed`` (lossless) to ``path`` atomically."""
-    atomic_write(Path(path), lambda f: np.savez_compressed(f, **arrays))
+    atomic_write(Path(path), lambda f: np.savez_compressed(f, **arrays))  # type: ignore[arg-type]  # numpy stub
 
 
 def atomic_save_npy(path: Path, array: np.ndarray) -> None:

@@ -20,9 +20,9 @@ from pathlib import Path
 # Headless machines (the common case here) render through EGL; set before mujoco is imported.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from h2r_base.errors import H2RError, InvalidActionError, UnknownNameError  # noqa: E402
-from h2r_base.plugins import load_entry_points  # noqa: E402
-from h2r_envs.specs import (  # noqa: E402
+from h2r_base.errors import H2RError, InvalidActionError, UnknownNameError
+from h2r_base.plugins import load_entry_points
+from h2r_envs.specs import (
     EpisodeMetric,
     TaskSpec,
     all_specs,

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from abc import abstractmethod
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -105,9 +105,9 @@ class H2REnv(gym.Env):
         render_mode: ``None`` or ``"rgb_array"`` (``render()`` returns the first camera's frame).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 80}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 80}
     #: The values a string option may take (checked by :func:`check_env_options` before an env is built).
-    option_choices: dict[str, Sequence[str]] = {"lighting": LIGHTING_MODES, "obs_mode": OBS_MODES}
+    option_choices: ClassVar[dict[str, Sequence[str]]] = {"lighting": LIGHTING_MODES, "obs_mode": OBS_MODES}
 
     def __init__(
         self,

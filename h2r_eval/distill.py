@@ -30,7 +30,7 @@ import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch
@@ -138,6 +138,13 @@ class TaskFrames:
     mean: np.ndarray | None = None
     std: np.ndarray | None = None
 
+    @property
+    def n_targets(self) -> int:
+        """How many target dimensions vary (after :meth:`standardise`)."""
+        if self.keep is None:
+            raise RuntimeError("standardise() first")
+        return int(self.keep.sum())
+
     def standardise(self) -> None:
         y = np.concatenate(self.targets)
         self.keep = varying_dims(y)
@@ -207,10 +214,11 @@ class Distiller:
 
     def __init__(self, suite: str, recipe: DistillRecipe, tasks: list[TaskFrames], input_size: int, steps: int,
                  out_dir: Path, *, progress: bool = True):
+        from encoders.base import TimmViTEncoder
         from encoders.builtin import make_random
 
         self.suite, self.recipe, self.tasks, self.steps, self.out_dir = suite, recipe, tasks, steps, Path(out_dir)
-        self.encoder = make_random(recipe.base, input_size=input_size)
+        self.encoder = cast(TimmViTEncoder, make_random(recipe.base, input_size=input_size))
         model = self.encoder.model
         k = recipe.trainable_blocks
         if not 1 <= k <= len(model.blocks):
@@ -222,7 +230,7 @@ class Distiller:
         # the frozen blocks' tokens of every frame, once: (task, episode-camera) -> (T, N, D)
         self.tokens = [[self.prefix(f) for f in progress_bar(t.frames, desc=f"tokens {t.env_id}", enabled=progress)]
                        for t in tasks]
-        self.heads = torch.nn.ModuleList([torch.nn.Linear(self.encoder.dim, int(t.keep.sum())) for t in tasks])
+        self.heads = torch.nn.ModuleList([torch.nn.Linear(self.encoder.dim, t.n_targets) for t in tasks])
         self.init_heads()
         params = list(self.train_modules.parameters()) + list(self.heads.parameters())
         self.opt = torch.optim.AdamW(params, lr=recipe.lr, weight_decay=recipe.weight_decay)
@@ -230,7 +238,7 @@ class Distiller:
         self.y = [np.concatenate([t.z(v) for v in t.targets]) for t in tasks]
         self.starts = np.concatenate([[0], np.cumsum([len(x) for x in self.x])])
         self.n_frames = int(self.starts[-1])
-        self.step, self.losses = 0, []
+        self.step, self.losses = 0, list[float]()
         self.gen = torch.Generator().manual_seed(recipe.seed)
 
     @torch.no_grad()
@@ -442,7 +450,7 @@ def distill(suite: str, fraction: float = 1.0, *, recipe: DistillRecipe = RECIPE
     report = {"name": name, "suite": suite, "fraction": fraction, "step": run.step, "recipe": recipe.as_dict(),
               "env_options": env_options, "input_size": input_size, "frames": run.n_frames,
               "demo_seeds": {t.env_id: t.seeds for t in tasks},
-              "targets": {t.env_id: int(t.keep.sum()) for t in tasks},
+              "targets": {t.env_id: t.n_targets for t in tasks},
               "loss_first": run.losses[0] if run.losses else None,
               "loss_last_mean": float(np.mean(run.losses[-20:])) if run.losses else None,
               "train_seconds": round(train_s, 1)}

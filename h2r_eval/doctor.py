@@ -53,7 +53,7 @@ class Check:
 def check_gl() -> list[Check]:
     """Draw one frame with each backend in a fresh process; the first that works is reported."""
     wanted = os.environ.get("MUJOCO_GL", "egl")
-    tried = []
+    tried: list[str] = []
     for backend in dict.fromkeys([wanted, "egl", "osmesa"]):
         env = {**os.environ, "MUJOCO_GL": backend, "PYOPENGL_PLATFORM": backend}
         try:

@@ -137,6 +137,7 @@ def _worker(conn, env_id: str, kwargs: dict[str, Any], n: int, render_threads: i
         method, local, args = msg
         try:
             if method == "job":  # the pool's job function on each slot's env, e.g. recording a demo
+                assert job is not None, "a job message needs the pool's job function"
                 conn.send(("ok", [job(envs.envs[i], *a) for i, a in zip(local, args)]))
             else:
                 conn.send(("ok", envs.call(method, local, args)))
@@ -242,7 +243,7 @@ class WorkerEnvs:
                     self.procs[w].kill()
                 raise EnvWorkerError(f"env workers {sorted(busy)} did not answer within {self.timeout:g} s (killed)")
             for conn in ready:
-                w = self.conns.index(conn)
+                w = self.conns.index(conn)  # type: ignore[arg-type]  # wait() returns what it was given
                 busy.discard(w)
                 (value,) = self._receive(w)
                 feed(w)

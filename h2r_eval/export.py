@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -13,7 +14,7 @@ from h2r_eval.data import DemoSet
 
 def lerobot_features(demo_set: DemoSet, first) -> dict:
     """The ``features`` dict of the exported dataset, from the set's first episode."""
-    features = {
+    features: dict[str, dict[str, Any]] = {
         f"observation.images.{cam}": {
             "dtype": "image",
             "shape": tuple(frames.shape[1:]),

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -90,7 +91,7 @@ class FeatureCache:
         return None
 
     def demo_features(self, encoder: Encoder, demo_set: DemoSet, cameras: tuple[str, ...], seeds: list[int],
-                      *, output: str = "pooled", progress: bool = True) -> list[dict[str, np.ndarray]]:
+                      *, output: str = "pooled", progress: bool = True) -> list[dict[str, Any]]:
         """Per episode ``{"agent_pos", "actions"}`` plus the encoder's outputs.
 
         ``output="pooled"``: ``"features"`` ``(T, C*D)``, the cameras concatenated. ``output="tokens"``:
@@ -104,7 +105,7 @@ class FeatureCache:
         for seed in progress_bar(seeds, desc=f"features {encoder.name}", unit="ep", enabled=progress):
             ep = demo_set.episode(seed)
             per_cam = {cam: self.episode_features(encoder, ep, cam, image_size, output) for cam in views}
-            item = {"agent_pos": ep.agent_pos, "actions": ep.actions}
+            item: dict[str, Any] = {"agent_pos": ep.agent_pos, "actions": ep.actions}
             if output == "tokens":
                 item["tokens"] = per_cam
             else:

@@ -23,7 +23,7 @@ from h2r_eval.data import DemoSet, DemoStore
 #: sim-mae-tiny must reconstruct held-out frames at least this much better than at random init.
 SIM_MAE_TINY_MAX_RATIO = 0.7
 #: Its frames: expert demos of training seeds (never the evaluation seeds ``100000 + i``).
-SIM_MAE_TINY_DATA = {"suite": "cortexbench", "camera": "corner2", "train_seeds": list(range(16)),
+SIM_MAE_TINY_DATA: dict[str, Any] = {"suite": "cortexbench", "camera": "corner2", "train_seeds": list(range(16)),
                      "heldout_seeds": [16, 17, 18, 19]}
 
 

@@ -62,8 +62,8 @@ class ProbeResult:
             lines.append(f"| {enc} | " + " | ".join(f"{per[t]:.3f}" for t in tasks)
                          + f" | {self.mean(enc):.3f} | {self.seconds[enc]:.1f} |")
         held = "; ".join(f"{get_spec(t).task} fit {len(f)} / held out {len(h)}" for t, (f, h) in self.seeds.items())
-        return "\n".join([*lines, "", f"Ridge probe from cached demo features to the task-frame state; R² on held-out "
-                          f"demo seeds ({held}), preset {self.preset}."])
+        return "\n".join([*lines, "", (f"Ridge probe from cached demo features to the task-frame state; R² on held-out "
+                          f"demo seeds ({held}), preset {self.preset}.")])
 
 
 def _standardise(x: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -94,7 +94,7 @@ def ridge_r2(x_fit: list[np.ndarray], y_fit: list[np.ndarray], x_test: np.ndarra
         return float("nan")
     sizes = np.cumsum([0] + [len(a) for a in x_fit])
     episode = np.repeat(np.arange(len(x_fit)), np.diff(sizes))
-    folds = np.arange(len(x_fit)) % min(FOLDS, len(x_fit))
+    folds: np.ndarray = np.arange(len(x_fit)) % min(FOLDS, len(x_fit))
     best, best_score = ALPHAS[0], -np.inf
     if len(x_fit) > 1:
         for a in ALPHAS:
@@ -116,8 +116,8 @@ def _demo_set(spec: TaskSpec, preset, cameras, env_options, encode: bool, progre
 
     store = DemoStore()
     n = preset.n_demos
-    kwargs = dict(cameras=cameras, image_size=preset.image_size, env_options=env_options,
-                  action_noise=preset.demo_action_noise)
+    kwargs = {"cameras": cameras, "image_size": preset.image_size, "env_options": env_options,
+              "action_noise": preset.demo_action_noise}
     if encode:
         return store.record(spec.env_id, list(range(n)), progress=progress, **kwargs)[0]
     found = store.find(store.expert_meta(spec.env_id, **kwargs))

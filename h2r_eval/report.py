@@ -10,6 +10,7 @@ fingerprints (see :mod:`h2r_eval.tables.fingerprints`) unless ``allow_mismatch``
 
 from __future__ import annotations
 
+from collections.abc import Set as AbstractSet
 from pathlib import Path
 from typing import Any
 
@@ -105,7 +106,7 @@ def overall(run: dict[str, Any]) -> tuple[float, float, float] | None:
     return 100 * point, 100 * lo, 100 * hi
 
 
-def markdown_table(runs: list[dict[str, Any]], marked: set[str] = frozenset()) -> str:
+def markdown_table(runs: list[dict[str, Any]], marked: AbstractSet[str] = frozenset()) -> str:
     """One Markdown table: a row per run, a column per task, cells as :func:`cell_text`."""
     tasks = list(dict.fromkeys(t for r in runs for t in r["config"]["tasks"]))
     names = [get_spec(t).task for t in tasks]
@@ -214,9 +215,9 @@ def comparison_table(runs: list[dict[str, Any]]) -> str:
            if "exact McNemar" in tests else "")
     if "paired sign-flip permutation" in tests:
         how += ("; " if how else "") + "the task's score, paired sign-flip permutation p"
-    return "\n".join([*lines, "", f"Paired on shared (training seed, evaluation seed) episodes: {how}. "
+    return "\n".join([*lines, "", (f"Paired on shared (training seed, evaluation seed) episodes: {how}. "
                       "p < 0.01 pooled is what the validity protocol asks of a benchmark that tells two encoders apart. "
-                      f"{MDE_NOTE}."])
+                      f"{MDE_NOTE}.")])
 
 
 def _row_name(run: dict[str, Any], runs: list[dict[str, Any]]) -> str:

@@ -16,7 +16,7 @@ import json
 import os
 import platform
 import sys
-from functools import lru_cache
+from functools import cache, lru_cache
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -33,7 +33,7 @@ TRACKED_PACKAGES = ("h2r", "torch", "numpy", "gymnasium", "mujoco", "timm", "ler
 
 
 def now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 def package_versions(specs=()) -> dict[str, str]:
@@ -69,10 +69,10 @@ def _package_dir(package: str) -> Path:
     found = importlib.util.find_spec(package)
     if found is None or not found.submodule_search_locations:
         raise ConfigError(f"asset package '{package}' is not installed")
-    return Path(list(found.submodule_search_locations)[0])
+    return Path(next(iter(found.submodule_search_locations)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def _hash_assets(assets: tuple[str, ...]) -> str:
     h = hashlib.sha256()
     for asset in assets:
@@ -225,7 +225,8 @@ def load_runs(results_dir: Path = RESULTS_DIR, *, warn=None) -> list[dict[str, A
     A file that is not a valid result (unreadable, off the schema, an episode counted twice) is left
     out and named in one line to ``warn`` (default: stderr), with what recovers it; the others load."""
     warn = warn or (lambda line: print(line, file=sys.stderr))
-    runs = []
+    runs: list[dict[str, Any]] = []
+    problem: str | None
     for p in sorted((Path(results_dir) / "runs").glob("*.json")):
         try:
             data = json.loads(p.read_text())

@@ -290,6 +290,7 @@ def evaluate(env_id: str, encoder: Encoder, actor: Actor, seeds: list[int], sett
                     raise
                 retried = {s: str(err) for s in started if s not in done}
                 started.clear()
+                assert envs is not None  # there were episodes to run
                 envs.restart()
     finally:
         bar.close()

@@ -74,25 +74,25 @@ class PairedResult:
 def mcnemar_exact(a: Sequence[bool], b: Sequence[bool]) -> PairedResult:
     """Exact McNemar test of paired successes: a two-sided binomial test of ``b_only`` out of the
     discordant pairs at 1/2 (p = 1 when there are none)."""
-    a, b = np.asarray(a, bool), np.asarray(b, bool)
-    if a.shape != b.shape:
-        raise ValueError(f"paired outcomes need equal lengths, got {a.shape} and {b.shape}")
-    a_only, b_only = int((a & ~b).sum()), int((b & ~a).sum())
+    x, y = np.asarray(a, bool), np.asarray(b, bool)
+    if x.shape != y.shape:
+        raise ValueError(f"paired outcomes need equal lengths, got {x.shape} and {y.shape}")
+    a_only, b_only = int((x & ~y).sum()), int((y & ~x).sum())
     p = 1.0 if a_only + b_only == 0 else float(sps.binomtest(b_only, a_only + b_only, 0.5).pvalue)
-    return PairedResult(len(a), float(b.mean() - a.mean()) if len(a) else 0.0, p, "exact McNemar", a_only, b_only)
+    return PairedResult(len(x), float(y.mean() - x.mean()) if len(x) else 0.0, p, "exact McNemar", a_only, b_only)
 
 
 def sign_flip_test(a: Sequence[float], b: Sequence[float], *, seed: int = BOOTSTRAP_SEED,
                    n_resamples: int = N_RESAMPLES) -> PairedResult:
     """Paired sign-flip permutation test of ``mean(b - a) == 0`` (exact when ``2**n <= n_resamples``)."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    if a.shape != b.shape:
-        raise ValueError(f"paired values need equal lengths, got {a.shape} and {b.shape}")
-    d = b - a
+    x, y = np.asarray(a, float), np.asarray(b, float)
+    if x.shape != y.shape:
+        raise ValueError(f"paired values need equal lengths, got {x.shape} and {y.shape}")
+    d = y - x
     sd = float(d.std(ddof=1)) if len(d) > 1 else 0.0
     if len(d) == 0 or np.allclose(d, 0.0):
         return PairedResult(len(d), 0.0, 1.0, "paired sign-flip permutation", sd=sd)
-    res = sps.permutation_test((b, a), lambda x, y: np.mean(x - y), permutation_type="samples",
+    res = sps.permutation_test((y, x), lambda u, v: np.mean(u - v), permutation_type="samples",
                                n_resamples=n_resamples, rng=np.random.default_rng(seed))
     return PairedResult(len(d), float(d.mean()), float(res.pvalue), "paired sign-flip permutation", sd=sd)
 
@@ -130,7 +130,7 @@ def iqm(x: Sequence[float]) -> float:
     return float(sps.trim_mean(np.asarray(x, float), 0.25))
 
 
-def stratified_bootstrap(groups: Sequence[Sequence[float]], aggregate: Callable[[np.ndarray], float] = np.mean, *,
+def stratified_bootstrap(groups: Sequence[Sequence[float]], aggregate: Callable[[Any], float] = np.mean, *,
                          confidence: float = CONFIDENCE, seed: int = BOOTSTRAP_SEED,
                          n_resamples: int = N_RESAMPLES) -> tuple[float, float, float]:
     """An aggregate over tasks and its percentile interval, resampling episodes within each task.
@@ -223,7 +223,7 @@ def mcnemar_mde(n: int, discordance: float, alpha: float = MDE_ALPHA, power: flo
     ``n`` paired episodes, at discordance ``max(discordance, delta)`` (a difference of ``delta`` needs at
     least that share of discordant pairs); ``None`` when not even 1.0 is detectable."""
     _check_level(alpha, power)
-    ok = lambda delta: mcnemar_power(n, max(discordance, delta), delta, alpha) >= power  # noqa: E731
+    ok = lambda delta: mcnemar_power(n, max(discordance, delta), delta, alpha) >= power
     if not ok(1.0):
         return None
     return _smallest(ok, 0.0, 1.0)

@@ -16,6 +16,7 @@ The suite is valid at that preset when every task reaches the ceiling and the su
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -179,8 +180,8 @@ def validity_markdown(v: SuiteValidity, command: str | None = None) -> str:
                     if not all(t.ceiling_reached for t in v.tasks) else [])
                    + ([f"oracle vs random pooled p is not below {ALPHA}"] if not v.separates else [])))
     lines += ["", f"Pooled paired p (sign: direction of the difference): {pooled}. Wall time per encoder: {walls}.",
-              f"Minimum detectable difference (α {MDE_ALPHA}, power {MDE_POWER}, at each comparison's observed "
-              f"discordance, points): {mdes}.",
+              (f"Minimum detectable difference (α {MDE_ALPHA}, power {MDE_POWER}, at each comparison's observed "
+              f"discordance, points): {mdes}."),
               f"Verdict: {verdict}.", ""]
     return "\n".join(lines)
 
@@ -221,7 +222,7 @@ def validate(suite: str, *, preset: Preset, policy: str = "bc", tasks: list[str]
              encoders: tuple[str, ...] = ENCODERS, results_dir: Path = RESULTS_DIR, policy_options=None,
              env_options: dict | None = None, progress: bool = True, workers: int = 1, log=print) -> SuiteValidity:
     """Run (or resume) the protocol's runs on one suite and assess them (see the module docstring)."""
-    runs = _run_each(encoders, "[h2r-eval validate]", suite=suite, policy=policy, preset=preset, tasks=tasks,
+    runs = _run_each(list(encoders), "[h2r-eval validate]", suite=suite, policy=policy, preset=preset, tasks=tasks,
                      env_options=env_options, policy_options=policy_options, results_dir=results_dir,
                      progress=progress, workers=workers, log=log)
     any_run = next(iter(runs.values()))
@@ -332,13 +333,14 @@ def assess_ladder(suite: str, runs: dict[str, dict[str, Any]], rungs: list[str],
         values[t] = {e: (o.score if o.score is not None else o.rate) for e, o in outcomes[t].items()}
     pooled = {}
     for e in runs:
-        if all(outcomes[t][e].score is not None for t in env_ids):
-            pooled[e] = sum(outcomes[t][e].score for t in env_ids) / len(env_ids)
+        scores = [outcomes[t][e].score for t in env_ids]
+        if all(s is not None for s in scores):
+            pooled[e] = sum(s for s in scores if s is not None) / len(env_ids)
         else:
             k, n = sum(outcomes[t][e].k for t in env_ids), sum(outcomes[t][e].n for t in env_ids)
             pooled[e] = k / n if n else 0.0
     values["pooled"] = pooled
-    pairs = [paired_comparison(runs[lo], runs[hi]) for lo, hi in zip(rungs, rungs[1:])]
+    pairs = [paired_comparison(runs[lo], runs[hi]) for lo, hi in itertools.pairwise(rungs)]
     adjacent = {t: [p.get(t) for p in pairs] for t in [*env_ids, "pooled"]}
     tau = {t: _kendall([values[t][e] for e in rungs]) for t in [*env_ids, "pooled"]}
     top = paired_comparison(runs[rungs[0]], runs[rungs[-2]]).get("pooled")
@@ -346,7 +348,7 @@ def assess_ladder(suite: str, runs: dict[str, dict[str, Any]], rungs: list[str],
                        wall_s={e: float(r.get("timings", {}).get("total_s", 0.0)) for e, r in runs.items()},
                        n_eval=max((len(s) for r in runs.values() for s in r["config"]["eval_seeds"].values()),
                                   default=0))
-    out.sequential = [_replay(runs[lo], runs[hi], env_ids) for lo, hi in zip(rungs, rungs[1:])]
+    out.sequential = [_replay(runs[lo], runs[hi], env_ids) for lo, hi in itertools.pairwise(rungs)]
     if probe is not None:
         out.probe_r2 = {e: probe.mean(e) for e in probe.r2}
         out.probe_seconds = dict(probe.seconds)
@@ -408,7 +410,7 @@ def ladder_markdown(v: LadderResult, command: str | None = None) -> str:
         reasons.append(f"pooled Kendall τ is not ≥ {LADDER_TAU}")
     if not (top is not None and top.difference > 0 and top.p_value < LADDER_ALPHA):
         reasons.append(f"{rung_label(v.rungs[-2])} does not beat random at pooled p < {LADDER_ALPHA}")
-    if v.ranks:
+    if v.ranks and top is not None:
         verdict = (f"**ranks pixel encoders**: pooled Kendall τ {v.tau['pooled']:.2f} ≥ {LADDER_TAU} against the known "
                    f"order and {rung_label(v.rungs[-2])} beats random at pooled p {top.p_value:.2g} < {LADDER_ALPHA}")
     else:

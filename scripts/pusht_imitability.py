@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from h2r_envs.pusht.expert import EDGES, GOAL, _rot, _wrap  # noqa: E402  (the T's outline, target, helpers)
+from h2r_envs.pusht.expert import EDGES, GOAL, _rot, _wrap
 
 COM = np.array([0.0, 45.0])  # the T's centre of mass in its body frame (gym-pusht's add_tee)
 K_ROT, K_PATH, V_CAP = 5.0, 0.15, 80.0

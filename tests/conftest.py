@@ -15,11 +15,11 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
 # workers for every small CLI cell costs more than it saves) and tests the workers in tests/eval/test_envpool.py.
 os.environ.setdefault("H2R_WORKERS", "1")
 
-import gymnasium as gym  # noqa: E402
-import pytest  # noqa: E402
-import torch  # noqa: E402
+import gymnasium as gym
+import pytest
+import torch
 
-import h2r_envs  # noqa: E402,F401  (registers the ids)
+import h2r_envs  # noqa: F401  (registers the ids)
 
 #: `make test` runs the suite in 2 pytest-xdist workers on this 2-core machine (one core each: most
 #: tests are single-threaded Python, imports and software rendering); torch gets one thread per worker,

@@ -13,7 +13,7 @@ PAGES = sorted([ROOT / "README.md", ROOT / "bench" / "README.md", ROOT / "result
 
 def paragraphs(text: str) -> list[str]:
     """Blocks between blank lines, whitespace-normalised; code fences and table rows left out."""
-    text = re.sub(r"```.*?```", "", text, flags=re.S)
+    text = re.sub(r"```.*?```", "", text, flags=re.DOTALL)
     blocks = [" ".join(b.split()) for b in re.split(r"\n\s*\n", text)]
     return [b for b in blocks if len(b) >= 160 and not b.startswith("|")]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 
-import h2r_base.progress as progress
+from h2r_base import progress
 
 
 def test_a_long_bar_writes_a_line_now_and_then_to_a_log(monkeypatch, capsys):

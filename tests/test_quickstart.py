@@ -22,7 +22,7 @@ SMALL_VIT = 'input_size = 32\n[arch_kwargs]\nimg_size = 32\nembed_dim = 64\ndept
 
 def quickstart_block() -> str:
     text = (ROOT / "README.md").read_text()
-    block = re.search(r"<!-- quickstart.*?-->\s*```sh\n(.*?)```\s*<!-- /quickstart -->", text, re.S)
+    block = re.search(r"<!-- quickstart.*?-->\s*```sh\n(.*?)```\s*<!-- /quickstart -->", text, re.DOTALL)
     assert block, "the README has no quickstart block between <!-- quickstart --> markers"
     return block.group(1)
 

@@ -41,7 +41,7 @@ class LanguageReward(nn.Module):
 def sample_five(lengths: np.ndarray, batch: int, rng: np.random.Generator, alpha: float = 0.2):
     """``(video index (B,), frame indices (B, 5))``: ``[start, end, a, b, c]``, ``start <= a < b < c <= end``."""
     vids = rng.integers(0, len(lengths), size=batch)
-    out = np.zeros((batch, 5), dtype=np.int64)
+    out: np.ndarray = np.zeros((batch, 5), dtype=np.int64)
     for row, v in enumerate(vids):
         t = int(lengths[v])
         start = int(rng.integers(0, max(1, int(alpha * t)) + 1))

@@ -101,9 +101,9 @@ class Pretrainer:
             self.opt = torch.optim.AdamW(params, lr=preset.lr, betas=(0.9, 0.95), weight_decay=preset.weight_decay)
         else:
             self.opt = torch.optim.Adam(params, lr=preset.lr)
-        self.frames = np.concatenate([v.frames for v in videos]) if preset.method == "mae" else None
-        self.total_steps = preset.steps or max(1, math.ceil(preset.epochs * len(self.frames) / preset.batch_size))
-        self.step, self.losses = 0, []
+        self.frames: Any = np.concatenate([v.frames for v in videos]) if preset.method == "mae" else None
+        self.total_steps = preset.steps or max(1, math.ceil((preset.epochs or 0) * len(self.frames or ()) / preset.batch_size))
+        self.step, self.losses = 0, list[float]()
         self.gen = torch.Generator().manual_seed(preset.seed)
         self.rng = np.random.default_rng(preset.seed)
         self.report: dict[str, Any] = {"preset": preset.as_dict(), "videos": len(videos), "heldout_videos": len(self.heldout)}

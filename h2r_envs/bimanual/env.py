@@ -80,7 +80,7 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
         self._build_spaces(self._rs.action_dim, spaces.Box(self._pos_lo, -self._pos_lo, dtype=np.float32),
                            spaces.Box(-np.inf, np.inf, (len(self._state_vector()),), np.float32))
 
-    def eef_pose(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
+    def eef_pose(self, arm: str) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[override]  # two arms
         """``arm``'s end-effector site position and rotation matrix (world); two arms, so by name."""
         d, site = self._rs.sim.data, self._sites[arm]
         return np.array(d.site_xpos[site]), np.array(d.site_xmat[site]).reshape(3, 3)

@@ -94,7 +94,7 @@ class BimanualExpert(Expert):
         self._grip = {arm: OPEN for arm in ARMS}
         self._last_q = {arm: None for arm in ARMS}
         self._last_pos = dict(self._start)
-        self._moved = {arm: [] for arm in ARMS}
+        self._moved: dict[str, list] = {arm: [] for arm in ARMS}
         self._steps = self.steps()
         self._i, self._count = 0, 0
 

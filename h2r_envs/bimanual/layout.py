@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -23,7 +24,7 @@ MUJOCO_CAMERA = {"front": "front", "right_wrist": "robot0_eye_in_hand", "left_wr
 
 #: The paper's protocol for its dual-arm tasks: 300 demos, three cameras, DP / ACT 9,000 epochs (we
 #: evaluate 50 rollouts); ``quick`` is sized for a CPU: 30 demos, the front camera.
-PRESET_OVERRIDES = {
+PRESET_OVERRIDES: dict[str, dict[str, Any]] = {
     "paper": {"n_demos": 300, "n_eval_episodes": 50, "image_size": 128, "cameras": CAMERAS,
               "training": {"dp": {"epochs": 9000}, "act": {"epochs": 9000}}},
     "quick": {"n_demos": 30, "n_eval_episodes": 25, "image_size": 96, "encoder_input_size": 112},

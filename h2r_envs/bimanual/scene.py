@@ -59,6 +59,7 @@ def scene_class():
             if p.asset is not None:
                 return MujocoXMLObject(asset_path(p.asset), name=p.name, joints=None if p.fixed else "default",
                                        obj_type="all", duplicate_collision_geoms=True)
+            assert p.size is not None  # a box or a ball has its half sizes
             if p.ball:
                 return BallObject(name=p.name, size=[p.size[0]], rgba=[*p.rgba, 1.0], friction=(0.8, 5e-3, 1e-4),
                                   density=1500.0)

@@ -17,7 +17,7 @@ class MetaWorldExpert(Expert):
     """Runs the task's ``metaworld.policies.Sawyer<Name>V3Policy`` on the env's privileged 39-D state."""
 
     def __init__(self, spec):
-        import metaworld.policies as policies
+        from metaworld import policies
 
         super().__init__(spec)
         self._policy = getattr(policies, spec.params.policy)()

@@ -59,7 +59,7 @@ class PushTEnv(H2REnv):
                                  np.array([hi, hi, hi, hi, math.pi], np.float32), dtype=np.float32)
         self._lo, self._hi = state_space.low, state_space.high
         self._build_spaces(2, agent_space, state_space)
-        self._colour = np.ones(3, np.float32)
+        self._colour: np.ndarray = np.ones(3, np.float32)
 
     @property
     def pymunk_env(self):

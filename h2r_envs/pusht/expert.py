@@ -74,7 +74,7 @@ def _pose_error(p: np.ndarray) -> float:
 def plan_push(agent: np.ndarray, block: np.ndarray, contact: np.ndarray, normal: np.ndarray, push: float,
               slant: float = 0.0, travel: float = 60.0, push_step: float = 10.0) -> list[np.ndarray]:
     """Agent targets (workspace px) for one push: back off, go round, line up, push."""
-    r = _rot(block[2])
+    r = _rot(float(block[2]))
     c, n = block[:2] + r @ contact, r @ normal
     far, start = c + n * 45.0, c + n * 17.0
     end = start - (_rot(slant) @ n) * push
@@ -91,7 +91,7 @@ def plan_push(agent: np.ndarray, block: np.ndarray, contact: np.ndarray, normal:
     a0 = math.atan2(*(pos - centre)[::-1])
     da = _wrap(math.atan2(*(far - centre)[::-1]) - a0)
     if abs(da) > 0.3 and np.linalg.norm(pos - centre) < 160:
-        radius = max(np.linalg.norm(pos - centre), 120.0)
+        radius = max(float(np.linalg.norm(pos - centre)), 120.0)
         k = max(1, int(abs(da) * radius / travel))
         acts += [centre + radius * np.array([math.cos(a0 + da * i / k), math.sin(a0 + da * i / k)]) for i in range(1, k + 1)]
         pos = acts[-1]
@@ -104,7 +104,7 @@ class PushTExpert(Expert):
 
     version = "1"
 
-    def __init__(self, spec):
+    def __init__(self, spec) -> None:
         super().__init__(spec)
         import warnings
 

@@ -32,7 +32,8 @@ at 20 Hz. See :mod:`h2r_envs.rlbench.tasks`.
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -94,7 +95,7 @@ class RLBenchEnv(RobosuiteAccess, H2REnv):
             ``render_mode``: see :class:`h2r_envs.core.H2REnv`.
     """
 
-    option_choices = {**H2REnv.option_choices, "action_mode": ACTION_MODES}
+    option_choices: ClassVar[dict[str, Sequence[str]]] = {**H2REnv.option_choices, "action_mode": ACTION_MODES}
 
     def __init__(self, task: str, *, action_mode: str = "keyframe", keyframe_steps: int = 100,
                  image_size: int = 128, **options):
@@ -202,7 +203,7 @@ class RLBenchEnv(RobosuiteAccess, H2REnv):
     #: Where robosuite's ``robot0_proprio-state`` pieces sit in :meth:`_state_vector` (after the 10
     #: object values): joint positions, their cos and sin, joint velocities, end-effector position,
     #: its quaternion (x, y, z, w), the site's quaternion, finger positions and velocities.
-    _PROPRIO = {"joint_pos": (10, 17), "joint_pos_cos": (17, 24), "joint_pos_sin": (24, 31), "joint_vel": (31, 38),
+    _PROPRIO: ClassVar[dict[str, tuple[int, int]]] = {"joint_pos": (10, 17), "joint_pos_cos": (17, 24), "joint_pos_sin": (24, 31), "joint_vel": (31, 38),
                 "eef_pos": (38, 41), "eef_quat": (41, 45), "eef_quat_site": (45, 49), "gripper_qpos": (49, 51),
                 "gripper_qvel": (51, 53)}
 

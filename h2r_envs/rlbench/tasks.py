@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from h2r_envs.specs import TaskSpec, register_task
 
@@ -25,7 +26,7 @@ DELTA_HORIZON = 400
 ASSETS = ("h2r_envs:assets/rlbench",) + tuple(f"robosuite:models/assets/{p}" for p in (
     "arenas", "robots/panda", "grippers/panda_gripper.xml", "grippers/meshes/panda_gripper", "bases", "textures"))
 #: The paper's RLBench protocol: Diffusion Policy on sparse keyframe demos, 128x128 frames.
-PRESET_OVERRIDES = {
+PRESET_OVERRIDES: dict[str, dict[str, Any]] = {
     "paper": {"n_eval_episodes": 20, "image_size": 128, "training": {"dp": {"epochs": 800}}},
     # oracle-state with DP on dense demos: 9 / 8 / 8 of 25 at 15 demos and 20 epochs (~640 steps), 21 / 17 / 21
     # of 25 at 30 demos and 40 epochs (~3,100 steps; docs/VALIDITY.md)

@@ -60,7 +60,7 @@ class RobomimicEnv(H2REnv):
         with seeded_global_numpy(0):  # robosuite draws model details (Lift's cube size) at load time
             self._rs = make_robosuite(task)
             self._obs = self._rs.reset()
-        self._cameras = None
+        self._cameras: Any = None  # MujocoCameras once the model is loaded
         self._bind_model()
         self.mark_episode_start()
         state_dim = len(self._state_vector())

@@ -164,11 +164,11 @@ class SquareExpert(RobomimicExpert):
         eef = self._eef_pos()
         offset = peg[:2] - nut[:2]  # steer the nut itself, not the hand
         if self._phase == 3:  # lift high enough to clear the peg
-            a, e, _ = self._action(np.array([*eef[:2], table_z + 0.22]), rot, CLOSED)
+            a, _e, _ = self._action(np.array([*eef[:2], table_z + 0.22]), rot, CLOSED)
             self._advance(abs(eef[2] - (table_z + 0.22)) < 0.02)
         elif self._phase == 4:  # carry the nut above the peg and align it
             a, _, r = self._action(np.array([*(eef[:2] + offset), table_z + 0.22]), rot, CLOSED)
-            self._advance(np.linalg.norm(offset) < 0.004 and r < 0.03, max_steps=200)
+            self._advance(bool(np.linalg.norm(offset) < 0.004 and r < 0.03), max_steps=200)
         elif self._phase == 5:  # lower the nut onto the peg
             a, _, _ = self._action(np.array([*(eef[:2] + offset), eef[2] - 0.03]), rot, CLOSED)
             self._advance(nut[2] < table_z + 0.05, max_steps=120)

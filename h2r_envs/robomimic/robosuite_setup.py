@@ -182,6 +182,9 @@ def table_scene(robot_model, table_size, table_offset: np.ndarray, cameras: dict
 class RobosuiteAccess:
     """What the experts read of a robosuite-backed env (``self._rs``, the arm's end-effector site ``self._site``)."""
 
+    _rs: Any
+    _site: int
+
     @property
     def robosuite_env(self):
         """The robosuite env inside (experts and the dataset import read its state)."""

@@ -94,6 +94,7 @@ class UR5GripperEnv(RobosuiteAccess, H2REnv):
 
     def _register_gripper(self) -> str:
         """Make :attr:`gripper_type` known to robosuite (a subclass's own gripper model); returns its name."""
+        assert self.gripper_type is not None  # only called when a gripper is set
         return self.gripper_type
 
     # --- hooks ------------------------------------------------------------------------------------

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -24,7 +25,7 @@ ASSETS = (*(f"robosuite:models/assets/{p}" for p in (
     "textures")), "h2r_envs:assets/ur5gripper")
 #: The paper's protocol for its UR5 gripper tasks: 30 demos, DP / ACT 300 epochs, 20 rollouts (we
 #: run 50 for tighter intervals), one camera.
-PRESET_OVERRIDES = {
+PRESET_OVERRIDES: dict[str, dict[str, Any]] = {
     "paper": {"n_demos": 30, "n_eval_episodes": 50, "image_size": 128,
               "training": {"dp": {"epochs": 300}, "act": {"epochs": 300}}},
     "quick": {"n_demos": 30, "n_eval_episodes": 25, "image_size": 96, "encoder_input_size": 112},
@@ -91,8 +92,8 @@ class TabletopTask:
     """The cube the arm moves."""
     yaw_range: float
     """Cubes and fixtures are turned uniformly within +- this (rad)."""
-    subgoals: Callable[[Readout, "TabletopTask"], dict[str, bool]]
-    success: Callable[[Readout, "TabletopTask"], bool]
+    subgoals: Callable[[Readout, TabletopTask], dict[str, bool]]
+    success: Callable[[Readout, TabletopTask], bool]
     asset_dir: str = "ur5gripper"
     """Where the fixtures' MJCF files are (under ``h2r_envs/assets``): ``<fixture>.xml``."""
     lid_open_at_start: bool = True
@@ -108,9 +109,18 @@ class TabletopTask:
         return next(c for c in self.cubes if c.name == name)
 
 
+def lid_angle(r: Readout) -> float:
+    """The lid's hinge angle of a task that has a lid."""
+    if r.lid_angle is None:
+        raise ValueError("this task has no lid")
+    return r.lid_angle
+
+
 def in_bowl(r: Readout, name: str) -> bool:
     """The cube rests inside the bowl's wall and below its rim, not held."""
     c = r.cubes[name]
+    if r.bowl is None:
+        raise ValueError("this task has no bowl")
     return (float(np.linalg.norm(c[:2] - r.bowl[:2])) < BOWL_INNER - 0.01 and c[2] - r.bowl[2] < BOWL_RIM
             and not r.grasped[name])
 
@@ -136,7 +146,7 @@ def _stack_subgoals(r: Readout, t: TabletopTask) -> dict[str, bool]:
 
 
 def _close_box_subgoals(r: Readout, t: TabletopTask) -> dict[str, bool]:
-    return {"picked_up": picked_up(r, t), "placed_in_bowl": in_bowl(r, t.target), "lid_closed": r.lid_angle < LID_SHUT}
+    return {"picked_up": picked_up(r, t), "placed_in_bowl": in_bowl(r, t.target), "lid_closed": lid_angle(r) < LID_SHUT}
 
 
 def _declare(task: str, instruction: str, sim: TabletopTask, subgoals: tuple[str, ...]) -> TaskSpec:
@@ -174,5 +184,5 @@ CLOSE_BOX = _declare("CloseBox", "take the cube out of the box, put it into the 
     cubes=(Cube("cube", 0.02, GREEN, (-0.015, 0.015, -0.015, 0.015)),),
     fixtures={"box": (-0.14, -0.06, -0.20, -0.12), "bowl": (-0.12, 0.0, 0.10, 0.20)}, target="cube",
     yaw_range=math.pi / 12, subgoals=_close_box_subgoals,
-    success=lambda r, t: in_bowl(r, t.target) and r.lid_angle < LID_SHUT),
+    success=lambda r, t: in_bowl(r, t.target) and lid_angle(r) < LID_SHUT),
     ("picked_up", "placed_in_bowl", "lid_closed"))

@@ -86,7 +86,7 @@ class GraspChickenExpert(LeapExpert):
 
     def phases(self) -> list[Phase]:
         rs = self._rs
-        heading = lambda: yaw(rs.cube_rot("chicken")) + math.pi / 2  # noqa: E731  across its body
+        heading = lambda: yaw(rs.cube_rot("chicken")) + math.pi / 2  # across its body
 
         def over_bowl():
             return np.array([*rs.fixture_pose("bowl")[0][:2], self._table_z + self.carry_z])

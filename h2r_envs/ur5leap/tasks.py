@@ -10,15 +10,16 @@ tabletop scene of the UR5 gripper replicas; the chicken, the cup and the box are
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from h2r_envs.specs import TaskSpec, register_task
-from h2r_envs.ur5gripper.tasks import Cube, Readout, TabletopTask, in_bowl, picked_up
+from h2r_envs.ur5gripper.tasks import Cube, Readout, TabletopTask, in_bowl, lid_angle, picked_up
 
 CAMERAS = ("front",)  # the real set-up's one third-person camera (the UR5e's wrist camera looks into the hand)
 ASSETS = (*(f"robosuite:models/assets/{p}" for p in ("arenas", "robots/ur5e", "bases", "textures")),
           "h2r_envs:assets/leap_hand", "h2r_envs:assets/ur5leap", "h2r_envs:assets/ur5gripper/bowl.xml")
 #: The paper's protocol for its LEAP tasks: 50 demos, DP / ACT 3,000 epochs, 20 rollouts (we run 50).
-PRESET_OVERRIDES = {
+PRESET_OVERRIDES: dict[str, dict[str, Any]] = {
     "paper": {"n_demos": 50, "n_eval_episodes": 50, "image_size": 128,
               "training": {"dp": {"epochs": 3000}, "act": {"epochs": 3000}}},
     # ACT's chunks need more training for the hand: oracle-state grasps the chicken into the bowl 3/25
@@ -74,7 +75,7 @@ STAND_CUP = _declare("StandCup", "stand the fallen cup upright", TabletopTask(
     ("picked_up", "upright"), 250)
 OPEN_BOX = _declare("OpenBox", "open the box", TabletopTask(
     cubes=(), fixtures={"box": (0.12, 0.19, -0.08, 0.04)}, target="", yaw_range=math.pi / 12,
-    subgoals=lambda r, t: {"contact_location_reached": r.lid_touched, "lid_open": r.lid_angle > LID_OPEN},
-    success=lambda r, t: r.lid_angle > LID_OPEN, asset_dir="ur5leap", lid_open_at_start=False, hand_grasp=True,
+    subgoals=lambda r, t: {"contact_location_reached": r.lid_touched, "lid_open": lid_angle(r) > LID_OPEN},
+    success=lambda r, t: lid_angle(r) > LID_OPEN, asset_dir="ur5leap", lid_open_at_start=False, hand_grasp=True,
     front_camera=((0.42, 0.42, 0.45), (0.04, -0.04, 0.04))),
     ("contact_location_reached", "lid_open"), 250)

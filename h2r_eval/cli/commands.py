@@ -144,11 +144,11 @@ def cmd_validate(args) -> int:
     command += [a for k, v in args.preset_option for a in ("--preset-option", f"{k}={json.dumps(v)}")]
     command += [a for k, v in args.option for a in ("--option", f"{k}={json.dumps(v)}")]
     if args.ladder:
-        result = ladder(args.suite, preset=chosen_preset(args), policy=args.policy, tasks=_split_tasks(args.tasks),
+        rungs = ladder(args.suite, preset=chosen_preset(args), policy=args.policy, tasks=_split_tasks(args.tasks),
                         extra=tuple(args.encoders) if args.encoders is not None else None, results_dir=args.results,
                         policy_options=dict(args.option), env_options=_env_options(args),
                         progress=not args.no_progress, workers=workers(args))
-        text = ladder_markdown(result, " ".join(map(shlex.quote, command)))
+        text = ladder_markdown(rungs, " ".join(map(shlex.quote, command)))
     else:
         result = validate(args.suite, preset=chosen_preset(args), policy=args.policy, tasks=_split_tasks(args.tasks),
                           encoders=tuple(args.encoders or ENCODERS), results_dir=args.results,
@@ -236,7 +236,7 @@ def cmd_import(args) -> int:
         progress=not args.no_progress)
     print(f"{'demo':12s} {'steps':>6s} {'success':>8s} {'max drift':>10s} {'final drift':>12s}")
     for r in reports:
-        print(f"{r.name:12s} {r.length:6d} {str(r.success):>8s} {r.max_drift:10.2e} {r.final_drift:12.2e}")
+        print(f"{r.name:12s} {r.length:6d} {r.success!s:>8s} {r.max_drift:10.2e} {r.final_drift:12.2e}")
     print(f"imported {len(reports)} demos into {demo_set.directory}")
     print("drift: largest |qpos, qvel| difference between replaying the actions from the first recorded state "
           "and the recorded states")

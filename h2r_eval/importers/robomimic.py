@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -47,7 +48,7 @@ class DemoReport:
 
 
 def _demo_names(data) -> list[str]:
-    names = [k for k in data.keys() if k.startswith("demo_")]
+    names = [k for k in data if k.startswith("demo_")]
     return sorted(names, key=lambda k: int(k.split("_", 1)[1]) if k.split("_", 1)[1].isdigit() else k)
 
 
@@ -156,7 +157,7 @@ def _import_demo(base, demo, name: str, seed: int) -> tuple[Episode, DemoReport]
     # Re-render every recorded state at our camera settings.
     frames: dict[str, list[np.ndarray]] = {c: [] for c in base.cameras}
     agent_pos, priv, subgoals = [], [], []
-    names = None
+    names: tuple[str, ...] = ()
     for t, s in enumerate(states):
         base.set_flat_state(s)
         if t == 0:
@@ -187,7 +188,7 @@ def _import_demo(base, demo, name: str, seed: int) -> tuple[Episode, DemoReport]
                                drifts[-1] if drifts else 0.0)
 
 
-def write_robomimic(path: str | Path, env_id: str, episodes: list[dict[str, np.ndarray | str]]) -> Path:
+def write_robomimic(path: str | Path, env_id: str, episodes: list[dict[str, Any]]) -> Path:
     """Write demos in robomimic's HDF5 layout (what robomimic's data collection produces).
 
     Each episode dict holds ``model_file`` (XML), ``states`` ``(N, D)``, ``actions`` ``(N, 7)``,

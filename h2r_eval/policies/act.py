@@ -68,10 +68,10 @@ class ACTConfig(ChunkedConfig):
 
     def lerobot_kwargs(self, encoder_dim: int) -> dict[str, Any]:
         ensemble = self.temporal_ensemble
-        return dict(chunk_size=self.chunk_size, n_action_steps=1 if ensemble is not None else self.chunk_size,
-                    temporal_ensemble_coeff=ensemble, dim_model=self.dim_model,
-                    dim_feedforward=self.dim_feedforward, n_encoder_layers=self.n_encoder_layers,
-                    n_vae_encoder_layers=self.n_vae_encoder_layers)
+        return {"chunk_size": self.chunk_size, "n_action_steps": 1 if ensemble is not None else self.chunk_size,
+                "temporal_ensemble_coeff": ensemble, "dim_model": self.dim_model,
+                "dim_feedforward": self.dim_feedforward, "n_encoder_layers": self.n_encoder_layers,
+                "n_vae_encoder_layers": self.n_vae_encoder_layers}
 
     def install_encoder(self, policy, conf, encoder) -> None:
         policy.model.backbone = EncoderBackbone(encoder, "grid")

@@ -205,7 +205,7 @@ class PolicySpec:
 
     name: str
     config: type[PolicyConfig]
-    train: Callable[[list[dict], PolicyConfig, int, TrainContext], Actor]
+    train: Callable[[list[dict], Any, int, TrainContext], Actor]  # Any: each policy's own config class
     load: Callable[[Path, dict, Any], Actor]
     summary: str = ""
 

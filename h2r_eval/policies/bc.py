@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import torch
@@ -133,6 +134,7 @@ def train_bc(episodes: list[dict[str, np.ndarray]], config: BCConfig, *, seed: i
         return loss.detach().item()
 
     def checkpoint(epoch: int) -> None:
+        assert on_checkpoint is not None  # run_epochs calls it only when given
         policy.eval()
         on_checkpoint(policy, epoch)
         policy.train()
@@ -195,10 +197,11 @@ class BCActor(Actor):
 def _train(episodes: list[dict], config: BCConfig, seed: int, context: TrainContext) -> BCActor:
     card = {"encoder": context.encoder.describe() if context.encoder is not None else None,
             "cameras": list(context.cameras)}
-    on_checkpoint = None
-    if context.on_checkpoint is not None:
+    on_checkpoint: Callable[[BCPolicy, int], None] | None = None
+    report = context.on_checkpoint
+    if report is not None:
         def on_checkpoint(policy: BCPolicy, epoch: int) -> None:
-            context.on_checkpoint(BCActor(policy, config, card=card), epoch)
+            report(BCActor(policy, config, card=card), epoch)
 
     policy, losses = train_bc(episodes, config, seed=seed, progress=context.progress, desc=context.desc,
                               every=context.checkpoint_every, on_checkpoint=on_checkpoint)
@@ -211,7 +214,7 @@ def _train(episodes: list[dict], config: BCConfig, seed: int, context: TrainCont
 def _load(path: Path, card: dict, encoder=None) -> BCActor:
     from safetensors.torch import load_file
 
-    config = SPEC.make_config((card["config"], True))
+    config = cast(BCConfig, SPEC.make_config((card["config"], True)))
     policy = BCPolicy(card["in_dim"], card["action_dim"], config.hidden_sizes)
     state = load_file(str(path / WEIGHTS_FILE))
     for name, value in (("action_mean", 0.0), ("action_scale", 1.0)):  # policies saved before these existed

@@ -26,7 +26,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch
@@ -116,7 +116,7 @@ class ChunkedConfig(PolicyConfig):
         """Whether lerobot's batches keep an observation-time axis."""
         raise NotImplementedError
 
-    def lerobot_classes(self) -> tuple[type, type]:
+    def lerobot_classes(self) -> tuple[Any, Any]:
         """lerobot's ``(<Name>Config, <Name>Policy)``."""
         raise NotImplementedError
 
@@ -157,6 +157,8 @@ def input_features(cfg: ChunkedConfig, *, state_dim: int, cameras: tuple[str, ..
         for cam in cameras:
             feats[f"observation.images.{cam}"] = PolicyFeature(FeatureType.VISUAL, (3, image_size, image_size))
     elif cfg.reads == "tokens":
+        if token_grid is None:
+            raise ConfigError("inputs=tokens needs the encoder's token grid")
         d, g = token_grid
         for cam in cameras:
             feats[f"observation.images.{cam}"] = PolicyFeature(FeatureType.VISUAL, (d, g, g))
@@ -190,7 +192,7 @@ def instantiate(cfg: ChunkedConfig, conf, encoder=None):
 
 # --- training --------------------------------------------------------------------------------------
 def train_chunked(name: str, episodes: list[dict], cfg: ChunkedConfig, seed: int,
-                  context: TrainContext = TrainContext()) -> ChunkedActor:
+                  context: TrainContext = TrainContext()) -> ChunkedActor:  # noqa: B008  (frozen)
     """Train lerobot's policy for ``cfg`` on demo episodes (see :class:`~h2r_eval.policies.sample_windows.TrainingFrames`).
 
     ``context.encoder`` is needed for ``finetune`` (its network trains inside the policy) and
@@ -230,6 +232,7 @@ def train_chunked(name: str, episodes: list[dict], cfg: ChunkedConfig, seed: int
 
         def checkpoint(epoch: int) -> None:
             # the snapshot is evaluated while training pauses; its sampling runs under its own seeds
+            assert context.on_checkpoint is not None  # run_epochs calls it only when given
             policy.eval()
             context.on_checkpoint(ChunkedActor(name, policy, cfg, norms, card), epoch)
             policy.train()
@@ -267,7 +270,7 @@ class ChunkedActor(Actor):
 
     def reset(self, n: int) -> None:
         self.policy.reset()
-        self._n, self._last, self._fresh = n, {}, []
+        self._n, self._last, self._fresh = n, {}, list[int]()
         self._generators: list[torch.Generator | None] = [None] * n
 
     def seed_episodes(self, slots: Sequence[int], seeds: Sequence[int]) -> None:
@@ -361,7 +364,7 @@ def load_chunked(spec: PolicySpec, path: Path, card: dict, encoder=None) -> Chun
     """
     from lerobot.configs.policies import PreTrainedConfig
 
-    cfg = spec.make_config((card["config"], True))
+    cfg = cast(ChunkedConfig, spec.make_config((card["config"], True)))
     _, pol_cls = cfg.lerobot_classes()
     conf = PreTrainedConfig.from_pretrained(path)
     conf.device = cfg.torch_device  # a policy trained on a GPU loads on a CPU-only machine too

@@ -70,7 +70,7 @@ class DPConfig(ChunkedConfig):
         if self.reads == "pixels":  # our encoder replaces rgb_encoder; its width sets the conditioning size
             if encoder_dim % 2:
                 raise ConfigError(f"DP fine-tuning needs an even encoder width, got {encoder_dim}")
-            extra = dict(crop_shape=None, spatial_softmax_num_keypoints=encoder_dim // 2)
+            extra = {"crop_shape": None, "spatial_softmax_num_keypoints": encoder_dim // 2}
         return dict(n_obs_steps=self.obs_steps, horizon=self.horizon, n_action_steps=self.action_steps,
                     down_dims=(64, 128, 256), noise_scheduler_type="DDIM", num_inference_steps=10,
                     prediction_type=self.prediction, **extra)

@@ -100,12 +100,13 @@ def plan_rows(spec: TableSpec, *, rows: list[str] | None = None, stand_ins: dict
     labels, owners, stand_ins = paper_rows(spec.table), _owners(spec.table), dict(stand_ins or {})
     for label in rows or ():
         check_choice(f"row of {spec.table}", label, labels)
-    for label, e in stand_ins.items():
+    for key, e in stand_ins.items():
         encoders.check_encoder(e)  # a registered name or a card file, its weights here
-        if label is not None:
-            check_choice(f"row of {spec.table}", label, labels)
+        if key is not None:
+            check_choice(f"row of {spec.table}", key, labels)
     out = []
-    for block in block_names(spec.table) or [None]:
+    blocks: list[str | None] = [*block_names(spec.table)] or [None]
+    for block in blocks:
         for label in block_rows(spec.table, block) if block else labels:
             if rows and label not in rows:
                 continue
@@ -154,6 +155,7 @@ def _requests(spec: TableSpec, row: Row, columns: list[Column], preset, *, polic
         key = (get_spec(col.env_id).suite, json.dumps(options, sort_keys=True))
         by_key.setdefault(key, (options, []))[1].append(col.env_id)
     out = []
+    assert row.encoder is not None  # rows that run something
     for (suite, _), (options, env_ids) in by_key.items():
         out.append((RunRequest(
             encoder=row.encoder, suite=suite, policy=options["policy"], preset=preset, tasks=env_ids,

@@ -39,6 +39,7 @@ def paper_rows(table: str) -> list[str]:
             for per_encoder in per_goal.values():
                 rows.update(dict.fromkeys(per_encoder))
         return list(rows)
-    for block in block_names(table) or [None]:
+    blocks: list[str | None] = [*block_names(table)] or [None]
+    for block in blocks:
         rows.update(dict.fromkeys(block_rows(table, block)))
     return list(rows)

@@ -181,13 +181,13 @@ def footer(view: TableView) -> list[str]:
 
 def _text(header, body, foot) -> str:
     widths = [max(len(r[i]) for r in [header, *body]) for i in range(len(header))]
-    fmt = lambda r: "  ".join(v.ljust(w) for v, w in zip(r, widths)).rstrip()  # noqa: E731
+    fmt = lambda r: "  ".join(v.ljust(w) for v, w in zip(r, widths)).rstrip()
     lines = [fmt(header), "  ".join("-" * w for w in widths)] + [fmt(r) for r in body]
     return "\n".join(lines + [""] + foot) + "\n"
 
 
 def _markdown(header, body, foot) -> str:
-    esc = lambda v: v.replace("|", "\\|")  # noqa: E731
+    esc = lambda v: v.replace("|", "\\|")
     lines = ["| " + " | ".join(map(esc, header)) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(map(esc, r)) + " |" for r in body]
     return "\n".join(lines + [""] + [f"* {f}" for f in foot]) + "\n"

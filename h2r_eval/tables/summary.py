@@ -104,14 +104,14 @@ def cell_value(cell: Cell, unit: str, subgoal: str | None = None) -> Value:
 
 def paired_cells(a: Cell, b: Cell, subgoal: str | None = None):
     """The paired test of two cells on the episodes they share, by (training seed, evaluation seed)."""
-    key = lambda e: (e["train_seed"], e["seed"])  # noqa: E731
+    key = lambda e: (e["train_seed"], e["seed"])
     by_metric = subgoal is None and a.metric is not None
 
     def hit(e):
         return bool(e["success"] if subgoal in (None, "is_success") else e["subgoals"].get(subgoal, False))
 
     va, vb = paired_values({key(e): e for e in a.episodes}, {key(e): e for e in b.episodes},
-                           metric=a.metric.name if by_metric else None, hit=hit)
+                           metric=a.metric.name if by_metric and a.metric is not None else None, hit=hit)
     return paired_test(va, vb, by_metric=by_metric) if va else None
 
 
@@ -135,6 +135,11 @@ def _aggregates(build: TableBuild, row: Row) -> dict[str, Value]:
     return out
 
 
+def _difference(a: float | None, b: float | None) -> float | None:
+    """``b - a``, or ``None`` when either is missing."""
+    return b - a if a is not None and b is not None else None
+
+
 def summarise(build: TableBuild) -> TableView:
     """Every number the renderers print (see the module docstring)."""
     unit = unit_of(build)
@@ -155,21 +160,20 @@ def summarise(build: TableBuild) -> TableView:
             if (a, block) in by_label and (b, block) in by_label:
                 ra, rb = by_label[(a, block)], by_label[(b, block)]
                 va, vb = (next(v for v in rows if v.row is r) for r in (ra, rb))
-                paper = {c.env_id: (vb.cells[c.env_id].paper - va.cells[c.env_id].paper
-                                    if vb.cells[c.env_id].paper is not None and va.cells[c.env_id].paper is not None
-                                    else None) for c in build.columns}
+                paper_delta = {c.env_id: _difference(va.cells[c.env_id].paper, vb.cells[c.env_id].paper)
+                               for c in build.columns}
                 deltas.append(DeltaView(a, b, block, {c.env_id: paired_cells(build.cell(ra, c), build.cell(rb, c))
-                                                      for c in build.columns}, paper))
+                                                      for c in build.columns}, paper_delta))
     tests = ["success: Wilson 95% interval; PushT score: percentile bootstrap of the mean (2,000 resamples)",
-             "delta: B - A on episodes paired by (training seed, evaluation seed), training seeds pooled; "
-             "p: exact McNemar on the discordant pairs (success), paired sign-flip permutation (scores)",
-             "group means and IQM over tasks: success rates, stratified bootstrap (episodes resampled within "
-             "each task, 2,000 resamples, seed 0)",
-             f"MDE: the smallest |B - A| the delta's test detects at alpha {MDE_ALPHA} with power {MDE_POWER} over "
+             ("delta: B - A on episodes paired by (training seed, evaluation seed), training seeds pooled; "
+             "p: exact McNemar on the discordant pairs (success), paired sign-flip permutation (scores)"),
+             ("group means and IQM over tasks: success rates, stratified bootstrap (episodes resampled within "
+             "each task, 2,000 resamples, seed 0)"),
+             (f"MDE: the smallest |B - A| the delta's test detects at alpha {MDE_ALPHA} with power {MDE_POWER} over "
              "the episodes run, at its observed discordance (exact McNemar; scores: the normal analogue of the "
              "sign-flip test with the observed spread); episodes for the paper's delta: paired episodes per task "
              f"that would detect the paper's own B - A at that discordance ({DEFAULT_DISCORDANCE} where none was "
-             "observed)"]
+             "observed)")]
     return TableView(build, unit, rows, deltas, tests)
 
 

@@ -149,9 +149,9 @@ def test_r3m_resnet_matches_torchvision(tmp_path, layout, arch):
     ref = getattr(torchvision.models, arch)(weights=None)
     ref.fc = torch.nn.Identity()
     convnet_sd = {k: (_rand(v.shape, gen) if v.is_floating_point() else v) for k, v in ref.state_dict().items()}
-    for k in convnet_sd:  # keep BatchNorm statistics sane
+    for k, v in convnet_sd.items():  # keep BatchNorm statistics sane
         if k.endswith("running_var"):
-            convnet_sd[k] = convnet_sd[k].abs() + 1.0
+            convnet_sd[k] = v.abs() + 1.0
     ref.load_state_dict(convnet_sd, strict=True)
     ref.eval()
     dims = {**SMALL, "E": 512 if arch == "resnet18" else 2048, "H": 8}

@@ -35,7 +35,7 @@ def test_observation_layout(env):
 
 def test_the_usage_in_the_readme():
     env = gym.make("h2r/CortexBench-Assembly-v0", cameras=("corner2",), image_size=224)
-    obs, info = env.reset(seed=0)
+    obs, _info = env.reset(seed=0)
     assert obs["pixels"]["corner2"].shape == (224, 224, 3)
     env.close()
 

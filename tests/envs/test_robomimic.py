@@ -41,7 +41,7 @@ def _rollout_file(tmp_path, n_demos=3, steps=30, *, foreign_paths=True):
         for _ in range(steps if seed < n_demos - 1 else 80):  # the last demo runs to success
             states.append(base.flat_state())
             a = expert.act(obs, info)
-            obs, r, _, _, info = env.step(a)
+            obs, _r, _, _, info = env.step(a)
             actions.append(a)
             rewards.append(float(info["is_success"]))
             if info["is_success"]:

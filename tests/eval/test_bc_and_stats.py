@@ -27,7 +27,7 @@ def test_bc_fits_a_linear_map_and_actor_matches_training_inputs():
     config = BCConfig(epochs=60, batch_size=32)
     policy, losses = train_bc(episodes, config, seed=0, progress=False)
     assert losses[-1] < 0.2 * losses[0]
-    again, losses2 = train_bc(episodes, BCConfig(epochs=60, batch_size=32), seed=0, progress=False)
+    _again, losses2 = train_bc(episodes, BCConfig(epochs=60, batch_size=32), seed=0, progress=False)
     assert losses2 == losses, "same seed, same training"
     actor = BCActor(policy, config)
     actor.reset(1)
@@ -96,7 +96,7 @@ def test_gradient_steps_counts_the_steps_run_epochs_takes():
 
     for n, batch, min_batch in [(100, 32, 2), (97, 32, 2), (64, 32, 1), (5, 32, 2), (1, 32, 2)]:
         calls = []
-        run_epochs(n, lambda idx: calls.append(len(idx)) or 0.0, epochs=3, batch_size=batch,
+        run_epochs(n, lambda idx, calls=calls: calls.append(len(idx)) or 0.0, epochs=3, batch_size=batch,
                    generator=torch.Generator().manual_seed(0), progress=False, min_batch=min_batch)
         assert len(calls) == gradient_steps(n, epochs=3, batch_size=batch, min_batch=min_batch)
     assert gradient_steps(100, epochs=3, batch_size=32, min_batch=2) == 12

@@ -139,7 +139,7 @@ def test_a_demo_file_cut_short_without_its_index_entry_is_recorded_again(store):
     path, data = demo_set.episode_path(0), demo_set.episode_path(0).read_bytes()
     (demo_set.directory / "index.json").unlink()
     path.write_bytes(data[:1000])  # a kill mid-write that left a partial file where the episode goes
-    again, steps = store.record(ENV, [0], cameras=("corner2",), image_size=36, progress=False)
+    _again, steps = store.record(ENV, [0], cameras=("corner2",), image_size=36, progress=False)
     assert steps > 0 and path.read_bytes() == data
 
 

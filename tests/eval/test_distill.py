@@ -4,6 +4,8 @@ run, the card loads as an encoder, and the probe reads cached features only."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -41,14 +43,14 @@ def built(tmp_path_factory):
 def test_no_evaluation_seed_and_no_held_out_seed_trains_the_encoder(built):
     half, full, opened = built
     n_run = get_preset("smoke").n_demos
-    fit, held = probe_split(n_run)
+    _fit, held = probe_split(n_run)
     train = distill_seeds(SMOKE_RECIPE, n_run)
     assert set(held).isdisjoint(train) and all(0 <= s < EVAL_SEED_BASE for s in train)
     assert all(seed < EVAL_SEED_BASE for _, seed in opened), "an evaluation seed's frame was read"
     for report in (half, full):
         assert all(seeds == train for seeds in report["demo_seeds"].values())
     card = encoders.make(full["name"]).name
-    text = open(full["card"]).read()
+    text = Path(full["card"]).read_text()
     assert card == "distilled-vit-tiny-cortexbench-f1" and "never an evaluation seed" in text
     assert all(f"{env} seeds {','.join(map(str, train))}" in text for env in full["demo_seeds"])
     assert set(full["heldout_r2"]) == set(full["demo_seeds"])

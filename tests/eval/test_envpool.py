@@ -85,7 +85,7 @@ def test_a_hung_worker_times_out_and_is_killed():
 
 def test_a_worker_killed_mid_episode_is_restarted_and_its_wave_rerun_once(monkeypatch):
     enc = encoders.make("random-vit-tiny", input_size=32)
-    settings = dict(cameras=("top",), image_size=32, max_episode_steps=10, n_envs=2)
+    settings = {"cameras": ("top",), "image_size": 32, "max_episode_steps": 10, "n_envs": 2}
     seeds = [100000, 100001, 100002]
     plain = evaluate("h2r/PushT-PushT-v0", enc, FeatureLinear(enc.dim, 2), seeds, EvalSettings(**settings),
                      progress=False).episodes

@@ -93,7 +93,7 @@ def test_html_leaderboard_in_headless_chromium(results, tmp_path):
         pytest.skip("needs Debian's chromium and chromium-driver (make test installs them where it can)")
     from selenium.webdriver.common.by import By
 
-    md, page = write_leaderboard(results)
+    _md, page = write_leaderboard(results)
     html = page.read_text()
     assert "http://" not in html and "https://" not in html and "<script src" not in html, "self-contained"
     again = copy.copy(html)
@@ -104,7 +104,7 @@ def test_html_leaderboard_in_headless_chromium(results, tmp_path):
         driver.get(Path(page).resolve().as_uri())
         assert driver.title == "h2r leaderboard"
         table = driver.find_element(By.ID, "suite-cortexbench")
-        protocol = lambda: [r.find_elements(By.TAG_NAME, "td")[3].text  # noqa: E731
+        protocol = lambda: [r.find_elements(By.TAG_NAME, "td")[3].text
                             for r in table.find_elements(By.CSS_SELECTOR, "tbody tr")]
         header = table.find_elements(By.TAG_NAME, "th")[3]
         header.click()

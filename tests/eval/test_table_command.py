@@ -87,9 +87,9 @@ def test_no_run_shows_what_results_hold_and_refuses_mixed_fingerprints(il_res, t
         if i == 0:
             data["fingerprints"]["assets"] = {k: "0" * 64 for k in data["fingerprints"]["assets"]}
         (mixed / "runs" / p.name).write_text(json.dumps(data))
-    kwargs = dict(preset="smoke", rows=["MAE (SSv2)", "MAE (H2R)"], groups=["CortexBench"], run_missing=False,
-                  progress=False,
-                  stand_ins={"MAE (SSv2)": "random-vit-tiny", "MAE (H2R)": "oracle-state"}, results_dir=mixed)
+    kwargs = {"preset": "smoke", "rows": ["MAE (SSv2)", "MAE (H2R)"], "groups": ["CortexBench"], "run_missing": False,
+              "progress": False,
+              "stand_ins": {"MAE (SSv2)": "random-vit-tiny", "MAE (H2R)": "oracle-state"}, "results_dir": mixed}
     with pytest.raises(ConfigError, match="asset hash of h2r/CortexBench-.* differs"):
         build_table(get_table_spec("il_res"), **kwargs)
     marked = build_table(get_table_spec("il_res"), allow_mismatch=True, **kwargs)
@@ -211,5 +211,5 @@ def test_select_max_uses_the_checkpoints_evaluated_during_training(tmp_path):
     final = collect_cell(record.data, "h2r/CortexBench-ButtonPress-v0", "final")
     best = collect_cell(record.data, "h2r/CortexBench-ButtonPress-v0", "max")
     assert final.checkpoints == {"0": -1} and best.checkpoints["0"] in (-1, 1)
-    rate = lambda c: sum(e["success"] for e in c.episodes)  # noqa: E731
+    rate = lambda c: sum(e["success"] for e in c.episodes)
     assert rate(best) >= rate(final)
