@@ -2,15 +2,18 @@
 
 A log file of a long run should not grow by a carriage-return update per step, nor stay silent for
 ten minutes. On an interactive terminal a bar is ``tqdm``'s own. When stderr is not a terminal (a
-log file, a pipe, CI) a bar that lasts longer than :data:`LOG_INTERVAL_S` writes one plain line at
-most every :data:`LOG_INTERVAL_S` seconds (``[progress] demos h2r/…: 40/200 ep [01:02<04:08, …]``)
-and a last one when it ends; a shorter one writes nothing. ``enabled=False`` (``--no-progress``)
-writes nothing anywhere.
+log file, a pipe, CI) a bar that lasts longer than :data:`LOG_INTERVAL_S` writes one plain line
+every :data:`LOG_INTERVAL_S` seconds (``[progress] demos h2r/…: 40/200 ep [01:02<04:08, …]``: what,
+how far, the rate) -- also while one slow step holds it (a heartbeat thread redraws it) -- and a
+last one when it ends; a shorter one writes nothing. ``enabled=False`` (``--no-progress``) writes
+nothing anywhere.
 """
 
 from __future__ import annotations
 
 import sys
+import threading
+import time
 from collections.abc import Iterable
 from typing import Any
 
@@ -18,7 +21,7 @@ from tqdm.auto import tqdm
 from tqdm.std import tqdm as plain_tqdm
 
 #: Seconds between two progress lines in a log (and before the first).
-LOG_INTERVAL_S = 60.0
+LOG_INTERVAL_S = 30.0
 
 
 class _NoBareBreaks:
@@ -42,15 +45,37 @@ class LogProgress(plain_tqdm):
         kwargs.update(file=_NoBareBreaks(sys.stderr), mininterval=LOG_INTERVAL_S, delay=LOG_INTERVAL_S,
                       maxinterval=max(LOG_INTERVAL_S, 10.0), ascii=True, dynamic_ncols=False, leave=True,
                       bar_format="{desc}: {n_fmt}/{total_fmt} {unit} [{elapsed}<{remaining}, {rate_fmt}{postfix}]")
+        self._shown_n: float | None = None
+        self._last_line = time.monotonic()
+        self._beating = False
         super().__init__(*args, **kwargs)
+        self._stop = threading.Event()
+        if not self.disable:
+            threading.Thread(target=self._heartbeat, name="progress-heartbeat", daemon=True).start()
+
+    def _heartbeat(self) -> None:
+        """Redraw the bar when a slow step has kept it quiet for a whole interval."""
+        while not self._stop.wait(LOG_INTERVAL_S / 2):
+            if time.monotonic() - self._last_line >= LOG_INTERVAL_S:
+                self._beating = True
+                try:
+                    self.refresh()
+                finally:
+                    self._beating = False
 
     def display(self, msg: str | None = None, pos: int | None = None) -> bool:
-        if msg == "" or self.n == getattr(self, "_shown_n", None):  # a clear, or the same count again (the end)
+        # a clear, or the same count again (the end) -- unless a heartbeat says it is still working
+        if msg == "" or (self.n == self._shown_n and not self._beating):
             return True
-        self._shown_n = self.n
+        self._shown_n, self._last_line = self.n, time.monotonic()
         self.fp.write(f"[progress] {self.__str__() if msg is None else msg}".rstrip() + "\n")
         self.fp.flush()
         return True
+
+    def close(self) -> None:
+        if hasattr(self, "_stop"):
+            self._stop.set()
+        super().close()
 
 
 def progress_bar(iterable: Iterable | None = None, *, enabled: bool = True, **kwargs: Any) -> tqdm:

@@ -442,7 +442,7 @@ def distill(suite: str, fraction: float = 1.0, *, recipe: DistillRecipe = RECIPE
     while run.step < steps:
         loss = run.train_step()
         bar.set_postfix(loss=f"{loss:.4f}", refresh=False)
-        bar.update(1)  # in a log: a line a minute with the loss (h2r_base.progress)
+        bar.update(1)  # in a log: a line every 30 s with the loss (h2r_base.progress)
         if run.step % recipe.save_every == 0 or run.step == steps:
             run.save_state()
     bar.close()

@@ -28,3 +28,16 @@ def test_short_work_and_no_progress_write_nothing(monkeypatch, capsys):
     for _ in progress.progress_bar(range(5), desc="off", enabled=False):
         time.sleep(0.05)
     assert capsys.readouterr().err == ""
+
+
+def test_a_slow_step_still_gets_a_line_every_interval(monkeypatch, capsys):
+    """One step longer than the interval: the heartbeat redraws the bar, so the log never goes quiet."""
+    monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.2)
+    bar = progress.progress_bar(total=2, desc="pretrain", unit="step")
+    bar.update(1)
+    time.sleep(1.0)  # one slow step: five intervals without an update
+    bar.update(1)
+    bar.close()
+    lines = capsys.readouterr().err.splitlines()
+    assert sum(line.startswith("[progress] pretrain: 1/2 step") for line in lines) >= 3, lines
+    assert lines[-1].startswith("[progress] pretrain: 2/2 step")
