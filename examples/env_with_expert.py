@@ -25,7 +25,7 @@ def main() -> None:
     expert.reset(env)
     print(f"{args.env}: '{info['task']}'; cameras {sorted(obs['pixels'])}, agent_pos {obs['agent_pos'].shape}")
     for step in range(1, env.spec.max_episode_steps + 1):
-        obs, reward, terminated, truncated, info = env.step(expert(obs, info))
+        obs, _reward, terminated, truncated, info = env.step(expert(obs, info))
         if info["is_success"] or terminated or truncated:
             break
     reached = [name for name, done in info["subgoals"].items() if done]
