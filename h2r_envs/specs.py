@@ -22,6 +22,10 @@ from h2r_base.plugins import check_reference
 
 ENV_ID = re.compile(r"^h2r/(?P<suite>[A-Za-z0-9]+)-(?P<task>[A-Za-z0-9]+)-v(?P<version>\d+)$")
 METRIC_REDUCTIONS = ("max", "min", "sum", "last")
+#: Policy families a task's protocol budgets training by (``preset_overrides[...]["training"]`` keys;
+#: ``*``: every family): ``per-step`` maps an observation history to one action (CortexBench's BC),
+#: ``chunked`` predicts chunks of actions (Diffusion Policy, ACT). A policy declares its family.
+POLICY_FAMILIES = ("per-step", "chunked")
 
 
 @dataclass(frozen=True)
@@ -69,7 +73,9 @@ class TaskSpec:
         subgoals: Names of the boolean ``info["subgoals"]`` entries (the paper's rubric), in order.
         assets: Files or folders whose bytes fingerprint the simulation, as ``package:relative/path``.
         metrics: Per-episode numbers beside the success rate (PushT's maximum coverage).
-        preset_overrides: Per harness preset name, the preset fields that differ for this task
+        preset_overrides: Per harness preset name, the preset fields that differ for this task; a
+            ``training`` entry maps policy families (:data:`POLICY_FAMILIES`, or ``*``) to settings
+            (``{"chunked": {"epochs": 300}}``), never policy names
             (a ``training`` entry maps policy names, or ``*``, to policy settings).
         datasets: Dataset formats whose files import into this task (``robomimic``).
         tags: Free-form labels (``metaworld``, ``benchmarking``), listed by ``h2r-eval envs --tag``.
@@ -126,6 +132,11 @@ class TaskSpec:
                 raise ConfigError(f"{where}: metric {metric.name} reduce must be one of {METRIC_REDUCTIONS}")
         if "task" in self.kwargs:
             raise ConfigError(f"{where}: kwargs must not set 'task' (the registry passes the task name)")
+        for preset, overrides in self.preset_overrides.items():
+            unknown = sorted(set(overrides.get("training", {})) - {*POLICY_FAMILIES, "*"})
+            if unknown:
+                raise ConfigError(f"{where}: preset_overrides[{preset!r}]['training'] keys must be policy families "
+                                  f"({', '.join(POLICY_FAMILIES)} or *), got {unknown}")
         return self
 
     @property

@@ -93,7 +93,8 @@ class RunRequest:
     def policy_config(self, spec: TaskSpec) -> PolicyConfig:
         """The policy's settings for one task: defaults, preset, task overrides, then the request's options."""
         preset = self.preset.for_task(spec)
-        return get_policy(self.policy).make_config(*preset.policy_layers(self.policy), (self.policy_options, True))
+        policy = get_policy(self.policy)
+        return policy.make_config(*preset.policy_layers(self.policy, policy.family), (self.policy_options, True))
 
     def validate(self) -> None:
         """Check every name and setting before any work starts (raises with the valid choices)."""

@@ -1,9 +1,10 @@
 """Run presets: ``paper`` follows the paper's protocol, ``quick`` is CPU-sized, ``smoke`` is for tests.
 
 A preset sizes a run (demos, frames, rollouts, seeds) and overrides policy settings by field name
-(``training``); each task may override both for its suite's protocol (``TaskSpec.preset_overrides``),
-and :meth:`Preset.for_task` applies them. The policies' own defaults live in their config
-dataclasses, once.
+(``training``, by policy name); each task may override both for its suite's protocol
+(``TaskSpec.preset_overrides``, whose training budgets are by policy *family*, never by policy name),
+and :meth:`Preset.for_task` applies them. What this CPU preset measured for one policy on one suite
+is :data:`CALIBRATIONS`. The policies' own defaults live in their config dataclasses, once.
 """
 
 from __future__ import annotations
@@ -48,6 +49,9 @@ class Preset:
     states off its path (0: the plain expert)."""
     pinned: Mapping[str, Any] = field(default_factory=dict)
     """Fields set for one run (``--preset-option``, :meth:`with_fields`): they win over every task's overrides."""
+    family_training: Mapping[str, Mapping[str, Any]] = field(default_factory=dict, compare=False)
+    """The task's training budgets by policy family (set by :meth:`for_task`; not recorded: the built-in
+    policies' share is merged into ``training``, a plugin's reaches it through :meth:`policy_layers`)."""
 
     def as_dict(self) -> dict:
         out = asdict(self)
@@ -55,6 +59,7 @@ class Preset:
         for key, unset in (("cameras", None), ("pinned", {}), ("demo_action_noise", 0.0)):
             if out[key] == unset:
                 del out[key]
+        del out["family_training"]
         return out
 
     @property
@@ -98,18 +103,28 @@ class Preset:
         Raises:
             ConfigError: an override names a field presets do not have.
         """
+        from h2r_eval.policies import builtin_family
+
         overrides = dict(spec.preset_overrides.get(self.base_name, {}))
-        unknown = sorted(set(overrides) - ({f.name for f in fields(self)} - {"name"}))
+        unknown = sorted(set(overrides) - ({f.name for f in fields(self)} - {"name", "family_training"}))
         if unknown:
             raise ConfigError(f"{spec.env_id}: preset overrides {unknown} are not preset fields")
+        family_training = {k: dict(v) for k, v in overrides.pop("training", {}).items()}
         training = {k: dict(v) for k, v in self.training.items()}
-        for policy, options in overrides.pop("training", {}).items():
+        # the built-in policies' view, as recorded in result files: preset < the task's family budget
+        # < this preset's calibration for the suite
+        for family, options in family_training.items():
+            for policy in [EVERY_POLICY] if family == EVERY_POLICY else builtin_family(family):
+                training[policy] = {**training.get(policy, {}), **options}
+        for policy, options in CALIBRATIONS.get((self.base_name, spec.suite), {}).items():
             training[policy] = {**training.get(policy, {}), **options}
-        return replace(self, training=training, **{**overrides, **self.pinned})
+        return replace(self, training=training, family_training=family_training, **{**overrides, **self.pinned})
 
-    def policy_layers(self, policy: str) -> list[tuple[Mapping[str, Any], bool]]:
-        """The ``(options, strict)`` layers a policy's config takes from this preset."""
-        return [(self.training.get(EVERY_POLICY, {}), False), (self.training.get(policy, {}), True)]
+    def policy_layers(self, policy: str, family: str | None = None) -> list[tuple[Mapping[str, Any], bool]]:
+        """The ``(options, strict)`` layers a policy's config takes from this preset: settings for every
+        policy, the task's budget for the policy's ``family``, then those for the policy by name."""
+        budget = self.family_training.get(family or "", {})
+        return [(self.training.get(EVERY_POLICY, {}), False), (budget, False), (self.training.get(policy, {}), True)]
 
 
 #: The fields ``--preset-option`` may set (policy settings go through ``--option``, cameras and seeds
@@ -137,6 +152,23 @@ PRESETS: dict[str, Preset] = {
     "smoke": Preset("smoke", n_demos=2, image_size=64, encoder_input_size=64, n_eval_episodes=2,
                     max_episode_steps=15, train_seeds=(0,), n_envs=2,
                     training={EVERY_POLICY: {"epochs": 1}, "bc": {"epochs": 2, "batch_size": 64}}),
+}
+
+
+#: A preset's settings for one policy on one suite, where they are that policy's own (the paper's
+#: budget for the one policy it ran, or what this CPU preset measured for it) rather than the suite's
+#: budget for the policy's family: ``(preset, suite) -> {policy: settings}``. A plugin policy gets
+#: the family budget alone.
+CALIBRATIONS: dict[tuple[str, str], dict[str, dict[str, Any]]] = {
+    # the paper's RLBench protocol: Diffusion Policy, 800 epochs on keyframe demos
+    ("paper", "rlbench"): {"dp": {"epochs": 800}},
+    # oracle-state with DP on dense demos: 9 / 8 / 8 of 25 at 15 demos and 20 epochs (~640 steps),
+    # 21 / 17 / 21 of 25 at 30 demos and 40 epochs (~3,100 steps; docs/VALIDITY.md)
+    ("quick", "rlbench"): {"dp": {"epochs": 40}},
+    # ACT's chunks need more training for the LEAP hand: oracle-state grasps the chicken into the bowl
+    # 3/25 after 20 epochs and 10/25 after 60 (25 shared seeds; 17 min for the cell here); DP's 20
+    # epochs reach 11/25 (docs/VALIDITY.md)
+    ("quick", "ur5leap"): {"act": {"epochs": 60}},
 }
 
 

@@ -26,7 +26,7 @@ MUJOCO_CAMERA = {"front": "front", "right_wrist": "robot0_eye_in_hand", "left_wr
 #: evaluate 50 rollouts); ``quick`` is sized for a CPU: 30 demos, the front camera.
 PRESET_OVERRIDES: dict[str, dict[str, Any]] = {
     "paper": {"n_demos": 300, "n_eval_episodes": 50, "image_size": 128, "cameras": CAMERAS,
-              "training": {"dp": {"epochs": 9000}, "act": {"epochs": 9000}}},
+              "training": {"chunked": {"epochs": 9000}}},
     "quick": {"n_demos": 30, "n_eval_episodes": 25, "image_size": 96, "encoder_input_size": 112},
     "smoke": {"max_episode_steps": 30},
 }

@@ -18,7 +18,7 @@ CAMERAS = ("corner", "corner2", "corner3", "corner4", "topview", "gripperPOV", "
 #: at 400 epochs (~1,900 steps) it hammers 24/25. Successful rollouts end by step 115 (the expert's
 #: by ~90), so 200 steps instead of 500 lose no success and make a failing rollout 2.5x cheaper,
 #: which pays for 50 evaluation episodes. ``paper`` keeps CortexBench's 25 rollouts of 500 steps.
-PRESET_OVERRIDES: dict[str, dict[str, Any]] = {"quick": {"n_eval_episodes": 50, "max_episode_steps": 200, "training": {"bc": {"epochs": 400}}}}
+PRESET_OVERRIDES: dict[str, dict[str, Any]] = {"quick": {"n_eval_episodes": 50, "max_episode_steps": 200, "training": {"per-step": {"epochs": 400}}}}
 
 
 @dataclass(frozen=True)

@@ -27,11 +27,9 @@ ASSETS = ("h2r_envs:assets/rlbench",) + tuple(f"robosuite:models/assets/{p}" for
     "arenas", "robots/panda", "grippers/panda_gripper.xml", "grippers/meshes/panda_gripper", "bases", "textures"))
 #: The paper's RLBench protocol: Diffusion Policy on sparse keyframe demos, 128x128 frames.
 PRESET_OVERRIDES: dict[str, dict[str, Any]] = {
-    "paper": {"n_eval_episodes": 20, "image_size": 128, "training": {"dp": {"epochs": 800}}},
-    # oracle-state with DP on dense demos: 9 / 8 / 8 of 25 at 15 demos and 20 epochs (~640 steps), 21 / 17 / 21
-    # of 25 at 30 demos and 40 epochs (~3,100 steps; docs/VALIDITY.md)
-    "quick": {"n_demos": 30, "n_eval_episodes": 25, "image_size": 96, "encoder_input_size": 112,
-              "training": {"dp": {"epochs": 40}}},
+    "paper": {"n_eval_episodes": 20, "image_size": 128},  # DP 800 epochs: h2r_eval/presets.py
+    # (quick's DP trains 40 epochs here: h2r_eval/presets.py)
+    "quick": {"n_demos": 30, "n_eval_episodes": 25, "image_size": 96, "encoder_input_size": 112},
     # the dense expert needs ~170 control steps (keyframe episodes stop at KEYFRAME_HORIZON anyway)
     "smoke": {"max_episode_steps": 200},
 }

@@ -25,9 +25,9 @@ ASSETS = tuple(f"robosuite:models/assets/{p}" for p in (
 #: optimiser steps on Lift) the ceiling lifts the cube 6/12; with 50 demos it lifts it 25/25 and
 #: moves the can 18/25 at 1,000 epochs (Square stays at 8/25: not yet valid).
 PRESET_OVERRIDES: dict[str, dict[str, Any]] = {
-    "paper": {"n_eval_episodes": 200, "n_demos": 200, "image_size": 84, "training": {"bc": {"epochs": 200}}},
+    "paper": {"n_eval_episodes": 200, "n_demos": 200, "image_size": 84, "training": {"per-step": {"epochs": 200}}},
     "quick": {"image_size": 84, "encoder_input_size": 112, "n_demos": 50, "n_eval_episodes": 25,
-              "training": {"bc": {"epochs": 1000}}},
+              "training": {"per-step": {"epochs": 1000}}},
 }
 
 

@@ -27,7 +27,7 @@ ASSETS = (*(f"robosuite:models/assets/{p}" for p in (
 #: run 50 for tighter intervals), one camera.
 PRESET_OVERRIDES: dict[str, dict[str, Any]] = {
     "paper": {"n_demos": 30, "n_eval_episodes": 50, "image_size": 128,
-              "training": {"dp": {"epochs": 300}, "act": {"epochs": 300}}},
+              "training": {"chunked": {"epochs": 300}}},
     "quick": {"n_demos": 30, "n_eval_episodes": 25, "image_size": 96, "encoder_input_size": 112},
     "smoke": {"max_episode_steps": 30},
 }

@@ -21,11 +21,9 @@ ASSETS = (*(f"robosuite:models/assets/{p}" for p in ("arenas", "robots/ur5e", "b
 #: The paper's protocol for its LEAP tasks: 50 demos, DP / ACT 3,000 epochs, 20 rollouts (we run 50).
 PRESET_OVERRIDES: dict[str, dict[str, Any]] = {
     "paper": {"n_demos": 50, "n_eval_episodes": 50, "image_size": 128,
-              "training": {"dp": {"epochs": 3000}, "act": {"epochs": 3000}}},
-    # ACT's chunks need more training for the hand: oracle-state grasps the chicken into the bowl 3/25
-    # after 20 epochs and 10/25 after 60 (25 shared seeds; 17 min for the cell here)
-    "quick": {"n_demos": 30, "n_eval_episodes": 25, "image_size": 96, "encoder_input_size": 112,
-              "training": {"act": {"epochs": 60}}},
+              "training": {"chunked": {"epochs": 3000}}},
+    # (quick's ACT trains 60 epochs here: a calibration of one policy, in h2r_eval/presets.py)
+    "quick": {"n_demos": 30, "n_eval_episodes": 25, "image_size": 96, "encoder_input_size": 112},
     "smoke": {"max_episode_steps": 30},
 }
 #: The cup counts as upright within this angle of vertical (rad).

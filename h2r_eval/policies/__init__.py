@@ -19,6 +19,7 @@ from pathlib import Path
 
 from h2r_base.errors import ConfigError, UnknownNameError
 from h2r_base.plugins import load_entry_points
+from h2r_envs.specs import POLICY_FAMILIES
 from h2r_eval.policies.base import Actor, PolicyConfig, PolicySpec, TrainContext, read_card
 
 __all__ = ["Actor", "PolicyConfig", "PolicySpec", "TrainContext", "get_policy", "load_actor", "policy_names",
@@ -36,8 +37,18 @@ def register_policy(spec: PolicySpec) -> PolicySpec:
         raise ConfigError(f"policy '{spec.name}' is already registered")
     if not isinstance(spec.config(), PolicyConfig):
         raise ConfigError(f"policy '{spec.name}': config must be a PolicyConfig dataclass")
+    if spec.family not in POLICY_FAMILIES:
+        raise ConfigError(f"policy '{spec.name}': family must be one of {', '.join(POLICY_FAMILIES)}, got '{spec.family}'")
     _REGISTRY[spec.name] = spec
     return spec
+
+
+def builtin_family(family: str) -> list[str]:
+    """The policies of this package (not plugins) in ``family``: whose settings a task's budget for
+    that family fills in the recorded preset (so a plugin never changes another policy's run id)."""
+    _discover()
+    return sorted(name for name, spec in _REGISTRY.items()
+                  if spec.family == family and getattr(spec.train, "__module__", "").startswith(f"{__name__}."))
 
 
 def unregister_policy(name: str) -> None:

@@ -201,6 +201,8 @@ class PolicySpec:
             ``{camera: uint8 (T, S, S, 3)}``).
         load: ``load(path, card, encoder) -> Actor`` for a folder :meth:`Actor.save` wrote.
         summary: One line for listings.
+        family: ``per-step`` or ``chunked`` (:data:`h2r_envs.specs.POLICY_FAMILIES`): which of a task's
+            training budgets it takes (``TaskSpec.preset_overrides``).
     """
 
     name: str
@@ -208,6 +210,7 @@ class PolicySpec:
     train: Callable[[list[dict], Any, int, TrainContext], Actor]  # Any: each policy's own config class
     load: Callable[[Path, dict, Any], Actor]
     summary: str = ""
+    family: str = "per-step"
 
     def make_config(self, *layers: tuple[Mapping[str, Any], bool]) -> PolicyConfig:
         """The defaults with each ``(options, strict)`` layer applied in order, validated."""

@@ -393,5 +393,5 @@ def chunked_policy(name: str, config: type[ChunkedConfig], summary: str) -> Poli
     def load(path, card, encoder=None):
         return load_chunked(spec, path, card, encoder)
 
-    spec = PolicySpec(name, config, train, load, summary=summary)
+    spec = PolicySpec(name, config, train, load, summary=summary, family="chunked")
     return spec

@@ -13,7 +13,7 @@ import torch
 
 from h2r_base.errors import ConfigError, UnknownNameError
 from h2r_eval.pipeline import RunRequest, run
-from h2r_eval.policies import get_policy, load_actor, policy_names, unregister_policy
+from h2r_eval.policies import get_policy, load_actor, policy_names, register_policy, unregister_policy
 from h2r_eval.policies.base import CARD_FILE, TrainContext
 from h2r_eval.presets import PRESETS
 
@@ -157,3 +157,64 @@ def test_options_of_the_right_type_pass():
     assert dp.lr is None and dp.epochs == 2
     with pytest.raises(ConfigError, match="option lr='fast': must be a number"):
         get_policy("dp").make_config(({"lr": "fast"}, True))
+
+
+BUDGETED_TOY = '''
+from dataclasses import dataclass
+
+from h2r_eval.policies import register_policy
+from h2r_eval.policies.base import PolicyConfig, PolicySpec
+
+
+@dataclass(frozen=True)
+class ChunkyConfig(PolicyConfig):
+    epochs: int = 7
+    """A budget field, as the built-in policies have."""
+
+
+def train(episodes, config, seed, context):
+    raise NotImplementedError
+
+
+SPEC = register_policy(PolicySpec("chunky", ChunkyConfig, train, train, summary="a test policy", family="chunked"))
+'''
+
+
+def test_a_toy_policy_gets_the_suites_budgets_for_its_family(tmp_path, monkeypatch):
+    """Suites budget training by policy family, never by policy name: a plugin of the chunked family takes
+    the UR5 replicas' 300 paper epochs with no edit, and its presence changes no built-in policy's run."""
+    from h2r_envs import get_spec
+    from h2r_eval.pipeline import Run
+
+    (tmp_path / "chunky_policy.py").write_text(textwrap.dedent(BUDGETED_TOY))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    before = Run(RunRequest(encoder="oracle-state", suite="ur5gripper", policy="dp", preset=PRESETS["paper"],
+                            tasks=["PickCube"], results_dir=tmp_path)).record.id
+    import chunky_policy  # noqa: F401  (registers "chunky")
+
+    try:
+        spec = get_spec("h2r/UR5Gripper-PickCube-v0")
+        request = RunRequest(encoder="oracle-state", suite="ur5gripper", policy="chunky", preset=PRESETS["paper"],
+                             tasks=["PickCube"])
+        assert request.policy_config(spec).epochs == 300  # the suite's budget for chunked policies
+        quick = RunRequest(encoder="oracle-state", suite="ur5gripper", policy="chunky", preset=PRESETS["quick"],
+                           tasks=["PickCube"])
+        assert quick.policy_config(spec).epochs == 7  # no budget declared there: the policy's own default
+        after = Run(RunRequest(encoder="oracle-state", suite="ur5gripper", policy="dp", preset=PRESETS["paper"],
+                               tasks=["PickCube"], results_dir=tmp_path)).record.id
+        assert after == before
+    finally:
+        unregister_policy("chunky")
+        sys.modules.pop("chunky_policy", None)
+
+
+def test_a_task_budgeting_by_policy_name_or_a_policy_of_no_family_is_refused():
+    from dataclasses import replace
+
+    from h2r_envs import get_spec
+
+    spec = get_spec("h2r/UR5Gripper-PickCube-v0")
+    with pytest.raises(ConfigError, match=r"keys must be policy families \(per-step, chunked or \*\), got \['dp'\]"):
+        replace(spec, preset_overrides={"paper": {"training": {"dp": {"epochs": 1}}}}).validate()
+    with pytest.raises(ConfigError, match="family must be one of per-step, chunked"):
+        register_policy(replace(get_policy("bc"), name="odd", family="recurrent"))
