@@ -41,6 +41,8 @@ import sys
 import numpy as np
 from common import fmt, interleaved_ms
 
+import h2r_envs
+
 
 def measure(env_id: str, size: int, frames: int, repeats: int) -> dict:
     import gymnasium as gym
@@ -257,9 +259,7 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=224)
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--suite", choices=("cortexbench", "robomimic", "rlbench", "ur5gripper", "ur5leap", "dualfranka",
-                                        "dualur5e"),
-                    help="one suite only (default: all)")
+    ap.add_argument("--suite", choices=h2r_envs.suites(), help="one suite only (default: every suite with a peer)")
     ap.add_argument("--task", help=argparse.SUPPRESS)  # one task in this process (used by the driver)
     args = ap.parse_args()
     if args.task:
@@ -284,7 +284,10 @@ def main() -> None:
         "dualfranka": ("ms per env step with 3 cameras at 128x128", "robosuite cameras", min(args.frames, 100), 2.5),
         "dualur5e": ("ms per env step with 3 cameras at 128x128", "robosuite cameras", min(args.frames, 100), 2.5),
     }
-    for suite in [args.suite] if args.suite else list(tables):
+    for suite in [args.suite] if args.suite else h2r_envs.suites():
+        if suite not in tables:
+            print(f"{suite}: no peer renderer to measure against (its simulator renders its own frames); skipped\n")
+            continue
         title, peer, frames, target = tables[suite]
         print(f"{title} (median of {frames} after 20 warm-up, interleaved, {args.repeats} repeats)")
         print(f"{'task':34s} {'ours':>22s} {peer:>22s} {'ratio':>7s}")

@@ -15,8 +15,9 @@ import json
 from pathlib import Path
 from typing import Any
 
+from h2r_base.storage import atomic_write_text
 from h2r_envs.specs import get_spec
-from h2r_eval.report import INTRO, MARK, cell_text, metric_means, overall, protocol, sections
+from h2r_eval.report import INTRO, MARK, cell_text, leaderboard, metric_means, overall, protocol, sections
 from h2r_eval.results import RESULTS_DIR, task_outcomes
 
 STYLE = """
@@ -142,3 +143,13 @@ def leaderboard_html(results_dir: Path = RESULTS_DIR, *, allow_mismatch: bool = 
         parts.append(table_section(json.loads(path.read_text())))
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>h2r leaderboard</title>"
             f"<style>{STYLE}</style></head><body>\n" + "\n".join(parts) + f"\n<script>{SCRIPT}</script></body></html>\n")
+
+
+def write_leaderboard(results_dir: Path = RESULTS_DIR, *, allow_mismatch: bool = False) -> list[Path]:
+    """Write ``LEADERBOARD.md`` and ``leaderboard.html``; returns their paths."""
+    found = sections(results_dir, allow_mismatch=allow_mismatch)  # the result files, read and checked once
+    md = Path(results_dir) / "LEADERBOARD.md"
+    atomic_write_text(md, leaderboard(results_dir, found=found))
+    html = Path(results_dir) / "leaderboard.html"
+    atomic_write_text(html, leaderboard_html(results_dir, found=found))
+    return [md, html]

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from h2r_base.errors import ConfigError
-from h2r_base.storage import atomic_write_text, config_hash
+from h2r_base.storage import config_hash
 from h2r_envs.specs import get_spec
 from h2r_eval.results import RESULTS_DIR, finished_cells, load_runs, task_outcomes
 from h2r_eval.stats import (
@@ -279,15 +279,3 @@ def leaderboard(results_dir: Path = RESULTS_DIR, *, allow_mismatch: bool = False
     if not found:
         out.append("No runs yet: `h2r-eval --encoder random-vit-tiny --suite cortexbench --policy bc --preset quick`.")
     return "\n".join(out) + "\n"
-
-
-def write_leaderboard(results_dir: Path = RESULTS_DIR, *, allow_mismatch: bool = False) -> list[Path]:
-    """Write ``LEADERBOARD.md`` and ``leaderboard.html``; returns their paths."""
-    from h2r_eval.leaderboard_html import leaderboard_html
-
-    found = sections(results_dir, allow_mismatch=allow_mismatch)  # the result files, read and checked once
-    md = Path(results_dir) / "LEADERBOARD.md"
-    atomic_write_text(md, leaderboard(results_dir, found=found))
-    html = Path(results_dir) / "leaderboard.html"
-    atomic_write_text(html, leaderboard_html(results_dir, found=found))
-    return [md, html]

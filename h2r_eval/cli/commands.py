@@ -77,8 +77,9 @@ def chosen_preset(args):
 
 
 def cmd_run(args) -> int:
+    from h2r_eval.leaderboard_html import write_leaderboard
     from h2r_eval.pipeline import RunRequest
-    from h2r_eval.report import comparison_table, markdown_table, write_leaderboard
+    from h2r_eval.report import comparison_table, markdown_table
 
     preset = chosen_preset(args)
     execute = _executor(args)
@@ -402,7 +403,7 @@ def cmd_doctor(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from h2r_eval.report import write_leaderboard
+    from h2r_eval.leaderboard_html import write_leaderboard
 
     for path in write_leaderboard(args.results, allow_mismatch=args.allow_mismatch):
         print(f"wrote {path}")

@@ -12,9 +12,10 @@ from pathlib import Path
 import pytest
 
 from h2r_base.errors import ConfigError
+from h2r_eval.leaderboard_html import write_leaderboard
 from h2r_eval.pipeline import RunRequest, run
 from h2r_eval.presets import PRESETS
-from h2r_eval.report import leaderboard, write_leaderboard
+from h2r_eval.report import leaderboard
 
 
 @pytest.fixture(scope="module")
