@@ -29,6 +29,15 @@ POLICY_FAMILIES = ("per-step", "chunked")
 
 
 @dataclass(frozen=True)
+class DemoDensity:
+    """A named demo protocol of a task (``--demo-density NAME``): the env options it sets and how a
+    table's protocol column reads it (RLBench: ``sparse`` keyframes, ``dense`` control steps)."""
+
+    options: Mapping[str, Any]
+    label: str
+
+
+@dataclass(frozen=True)
 class EpisodeMetric:
     """A per-episode number read from one ``info`` scalar, reported beside the success rate.
 
@@ -79,6 +88,7 @@ class TaskSpec:
             (a ``training`` entry maps policy names, or ``*``, to policy settings).
         datasets: Dataset formats whose files import into this task (``robomimic``).
         tags: Free-form labels (``metaworld``, ``benchmarking``), listed by ``h2r-eval envs --tag``.
+        demo_densities: Named demo protocols (:class:`DemoDensity`) that ``--demo-density`` chooses.
         params: Suite-specific parameters the env and the expert read (a frozen dataclass).
         kwargs: Extra constructor keyword arguments fixed by the id (the task name is always passed).
     """
@@ -99,6 +109,7 @@ class TaskSpec:
     preset_overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     datasets: tuple[str, ...] = ()
     tags: tuple[str, ...] = ()
+    demo_densities: Mapping[str, DemoDensity] = field(default_factory=dict)
     params: Any = None
     kwargs: Mapping[str, Any] = field(default_factory=dict)
 

@@ -62,9 +62,17 @@ def physics_errors(run: dict[str, Any], env_id: str) -> int:
     return sum(bool(e.get("physics_error")) for cell in finished_cells(run, env_id).values() for e in cell["episodes"])
 
 
-#: How an env option reads in the protocol column (RLBench's demo densities).
-DEMO_WORDS = {("action_mode", "delta"): "dense demos (delta actions)",
-              ("action_mode", "keyframe"): "sparse demos (keyframes)"}
+def _demo_words(env_ids: list[str], env_options: dict[str, Any]) -> tuple[list[str], dict[str, Any]]:
+    """The labels of the demo densities (``TaskSpec.demo_densities``) whose options a run set, and the
+    options left over."""
+    words, rest = [], dict(env_options)
+    densities = get_spec(env_ids[0]).demo_densities if env_ids else {}
+    for density in densities.values():
+        if density.options and all(rest.get(k, object()) == v for k, v in density.options.items()):
+            words.append(density.label)
+            for k in density.options:
+                rest.pop(k)
+    return words, rest
 
 
 def protocol(run: dict[str, Any]) -> str:
@@ -79,8 +87,8 @@ def protocol(run: dict[str, Any]) -> str:
     for source in dict.fromkeys(cfg.get("demo_source", {}).values()):
         fmt, _, sha = source.partition(":")
         parts.append(f"demos {fmt}:{sha[:8]}")
-    for k, v in sorted(cfg.get("env_options", {}).items()):
-        parts.append(DEMO_WORDS.get((k, v), f"{k}={v}"))
+    words, rest = _demo_words(cfg.get("tasks", []), cfg.get("env_options", {}))
+    parts += words + [f"{k}={v}" for k, v in sorted(rest.items())]
     defaults = get_policy(cfg["policy"]).config().as_dict()
     changed = {k: v for s in cfg.get("policy_settings", {}).values() for k, v in s.items()
                if k in ("mode", "inputs", "temporal_ensemble") and v != defaults.get(k)}

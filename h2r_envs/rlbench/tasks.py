@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from h2r_envs.specs import TaskSpec, register_task
+from h2r_envs.specs import DemoDensity, TaskSpec, register_task
 
 #: RLBench's cameras, ours by the same names (``wrist`` is robosuite's eye-in-hand camera).
 CAMERAS = ("front", "wrist", "left_shoulder", "right_shoulder", "overhead")
@@ -26,6 +26,10 @@ DELTA_HORIZON = 400
 ASSETS = ("h2r_envs:assets/rlbench",) + tuple(f"robosuite:models/assets/{p}" for p in (
     "arenas", "robots/panda", "grippers/panda_gripper.xml", "grippers/meshes/panda_gripper", "bases", "textures"))
 #: The paper's RLBench protocol: Diffusion Policy on sparse keyframe demos, 128x128 frames.
+#: The paper trains on keyframes (``sparse``, the env's default action mode); ``dense`` records and acts
+#: at every control step.
+DEMO_DENSITIES = {"sparse": DemoDensity({"action_mode": "keyframe"}, "sparse demos (keyframes)"),
+                  "dense": DemoDensity({"action_mode": "delta"}, "dense demos (delta actions)")}
 PRESET_OVERRIDES: dict[str, dict[str, Any]] = {
     "paper": {"n_eval_episodes": 20, "image_size": 128},  # DP 800 epochs: h2r_eval/presets.py
     # (quick's DP trains 40 epochs here: h2r_eval/presets.py)
@@ -74,6 +78,7 @@ def _declare(task: str, instruction: str, sim: HingedTask) -> TaskSpec:
         assets=ASSETS,
         preset_overrides=PRESET_OVERRIDES,
         tags=("sim", "robosuite", "rlbench", "remake"),
+        demo_densities=DEMO_DENSITIES,
         params=sim,
     ))
 

@@ -138,7 +138,7 @@ def _add_run(sub) -> None:
                      help="lighting of the recorded demos (randomized: training-time light augmentation)")
     run.add_argument("--env-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
                      help="an env constructor option for demos and evaluation, e.g. --env-option action_mode=delta")
-    run.add_argument("--demo-density", choices=("sparse", "dense"),
+    run.add_argument("--demo-density", metavar="NAME",
                      help="RLBench: train on sparse keyframe demos and act in keyframes (sparse, the default) or on "
                           "every control step (dense); the same as --env-option action_mode=keyframe|delta")
     run.add_argument("--eval-every", type=_positive, metavar="EPOCHS",
@@ -223,8 +223,8 @@ def _add_pretrain(sub) -> None:
                           "uses 0.1, 0.3, 1)")
     pre.add_argument("--env-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
                      help="distilled-vit-tiny: an env option of the demos it learns from, e.g. action_mode=delta")
-    pre.add_argument("--demo-density", choices=("sparse", "dense"),
-                     help="distilled-vit-tiny on rlbench: keyframe or dense demos")
+    pre.add_argument("--demo-density", metavar="NAME",
+                     help="distilled-vit-tiny: a demo density the suite declares (rlbench: sparse, dense)")
     pre.add_argument("--workers", type=_workers, default="auto", metavar="N|auto",
                      help="distilled-vit-tiny: processes recording its demos (default auto)")
     pre.add_argument("--no-progress", action="store_true")
@@ -265,7 +265,7 @@ def _add_validate(sub) -> None:
                      help="the protocol's encoders (default: oracle-state,random-vit-tiny,sim-mae-tiny)")
     val.add_argument("--option", type=_option, action="append", default=[], metavar="KEY=VALUE",
                      help="a policy setting for every encoder's run, e.g. --option epochs=50")
-    val.add_argument("--demo-density", choices=("sparse", "dense"), help="RLBench: keyframe or dense demos")
+    val.add_argument("--demo-density", metavar="NAME", help="a demo density the suite declares (rlbench: sparse, dense)")
     val.add_argument("--results", type=Path, default=Path("results"), help="results directory (default: results)")
     val.add_argument("--out", type=Path, help="also write the Markdown report to this file")
     val.add_argument("--workers", type=_workers, default="auto", metavar="N|auto",
@@ -285,7 +285,7 @@ def _add_probe(sub) -> None:
                      help="encoder name(s) or card file(s) (my.toml), comma-separated")
     pro.add_argument("--env-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
                      help="an env option of the demos, as the run used (e.g. action_mode=delta)")
-    pro.add_argument("--demo-density", choices=("sparse", "dense"), help="RLBench: keyframe or dense demos")
+    pro.add_argument("--demo-density", metavar="NAME", help="a demo density the suite declares (rlbench: sparse, dense)")
     pro.add_argument("--encode", action="store_true",
                      help="record the missing demos and encode the missing features first (default: cache only)")
     pro.add_argument("--out", type=Path, help="also write the Markdown table to this file")

@@ -19,24 +19,25 @@ def policy_options(args) -> dict:
     return options
 
 
-#: ``--demo-density``: the ``action_mode`` env option of suites with both (sparse = RLBench's keyframes).
-DEMO_DENSITY = {"sparse": "keyframe", "dense": "delta"}
-
-
 def _env_options(args) -> dict:
-    """``--env-option`` pairs with ``--demo-density`` turned into the action mode it means."""
+    """``--env-option`` pairs with ``--demo-density`` turned into the env options the suite declares for it
+    (``TaskSpec.demo_densities``)."""
     env_options = dict(getattr(args, "env_option", []))
-    if getattr(args, "demo_density", None):
-        from h2r_envs.core import env_option_names
-        from h2r_envs.specs import suite_specs
+    density = getattr(args, "demo_density", None)
+    if density:
+        from h2r_envs.specs import all_specs, suite_specs
 
-        if "action_mode" in env_options:
-            raise ConfigError("give --demo-density or --env-option action_mode=..., not both")
-        tasks = _split_tasks(getattr(args, "tasks", None))
-        if not all("action_mode" in env_option_names(s) for s in suite_specs(args.suite, tasks)):
-            raise ConfigError(f"--demo-density applies to suites with keyframe and dense demos (rlbench), "
-                              f"not {args.suite}")
-        env_options["action_mode"] = DEMO_DENSITY[args.demo_density]
+        specs = suite_specs(args.suite, _split_tasks(getattr(args, "tasks", None)))
+        declared = sorted(set.intersection(*(set(s.demo_densities) for s in specs)))
+        if density not in declared:
+            having = sorted({s.suite for s in all_specs() if s.demo_densities})
+            raise ConfigError(f"--demo-density {density}: {args.suite} declares "
+                              + (", ".join(declared) if declared else f"no demo densities ({', '.join(having)} do)"))
+        options = specs[0].demo_densities[density].options
+        both = sorted(set(options) & set(env_options))
+        if both:
+            raise ConfigError(f"give --demo-density or --env-option {both[0]}=..., not both")
+        env_options.update(options)
     return env_options
 
 

@@ -33,7 +33,7 @@ def _run(*args, env=None):
         (["demos", "record", "--suite", "cortexbench", "--n", "-1"], "positive integer"),
         (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--workers", "0"], "positive integer"),
         (["--encoder", "random-vit-tiny", "--suite", "cortexbench", "--demo-density", "dense"],
-         "applies to suites with keyframe and dense demos"),
+         "cortexbench declares no demo densities"),
         (["--encoder", "random-vit-tiny", "--suite", "rlbench", "--demo-density", "dense", "--env-option",
           "action_mode=delta"], "not both"),
         (["--encoder", "random-vit-tiny", "--suite", "rlbench", "--env-option", "action_mode=joint"], "valid: delta, keyframe"),
