@@ -112,6 +112,9 @@ class RunRequest:
             for cam in self.cameras or ():
                 check_choice(f"camera of {spec.env_id}", cam, spec.cameras)
             check_env_options(spec, self.env_options)
+            set_here = sorted(set(self.env_options) & set(HARNESS_OPTIONS))
+            if set_here:
+                raise ConfigError(f"--env-option {set_here[0]} is the harness's to set: {HARNESS_OPTIONS[set_here[0]]}")
             self.policy_config(spec)
         # an option set to the env's own default is no option: the run is the default run (same results file)
         defaults = [env_option_defaults(s) for s in specs]
@@ -129,6 +132,10 @@ class RunRequest:
 
 
 _NO_DEFAULT = object()
+#: Env constructor options a run sets from its own settings, and the flag that sets each.
+HARNESS_OPTIONS = {"image_size": "--preset-option image_size=N", "cameras": "--cameras", "lighting": "--lighting",
+                   "obs_mode": "the encoder (oracle-state reads the state)", "lazy_pixels": "the evaluation loop",
+                   "render_mode": "the evaluation loop"}
 
 
 def imported_source(request: RunRequest) -> tuple[str, Path] | None:

@@ -56,9 +56,15 @@ def _csv_list(text: str) -> list[str]:
 
 def _seeds(text: str) -> list[int]:
     try:
-        return [int(t) for t in _csv_list(text)]
+        seeds = [int(t) for t in _csv_list(text)]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"seeds must be comma-separated integers, got '{text}'") from None
+        seeds = []
+    if not seeds:
+        raise argparse.ArgumentTypeError(f"seeds must be comma-separated integers, got '{text}'")
+    twice = sorted({s for s in seeds if seeds.count(s) > 1})
+    if twice:
+        raise argparse.ArgumentTypeError(f"training seed {twice[0]} is given twice in '{text}'")
+    return seeds
 
 
 def _workers(text: str) -> int | str:

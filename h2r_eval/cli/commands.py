@@ -404,8 +404,12 @@ def cmd_doctor(args) -> int:
 
 
 def cmd_report(args) -> int:
+    from pathlib import Path
+
     from h2r_eval.leaderboard_html import write_leaderboard
 
+    if not Path(args.results).is_dir():
+        raise ConfigError(f"no results folder {args.results} (h2r-eval run writes one; --results names it)")
     for path in write_leaderboard(args.results, allow_mismatch=args.allow_mismatch):
         print(f"wrote {path}")
     return 0
