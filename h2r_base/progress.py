@@ -68,6 +68,7 @@ class LogProgress(plain_tqdm):
         if msg == "" or (self.n == self._shown_n and not self._beating):
             return True
         self._shown_n, self._last_line = self.n, time.monotonic()
+        self.last_print_t = self._time()  # tqdm's own clock: its next line an interval after this one
         self.fp.write(f"[progress] {self.__str__() if msg is None else msg}".rstrip() + "\n")
         self.fp.flush()
         return True

@@ -9,13 +9,16 @@ from h2r_base import progress
 
 def test_a_long_bar_writes_a_line_now_and_then_to_a_log(monkeypatch, capsys):
     monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.3)
+    t0 = time.monotonic()
     bar = progress.progress_bar(total=8, desc="demos h2r/X", unit="ep")  # capsys: stderr is not a terminal
     for _ in range(8):
         time.sleep(0.1)
         bar.update(1)
     bar.close()
+    elapsed = time.monotonic() - t0  # more than 0.8 s on a loaded machine: more intervals, more lines
     lines = capsys.readouterr().err.splitlines()
-    assert 2 <= len(lines) <= 4 and all(line.startswith("[progress] demos h2r/X: ") for line in lines), lines
+    assert all(line.startswith("[progress] demos h2r/X: ") for line in lines), lines
+    assert 2 <= len(lines) <= int(elapsed / 0.3) + 2, (elapsed, lines)  # one per interval, and the end
     assert lines[-1].startswith("[progress] demos h2r/X: 8/8 ep") and "\r" not in "".join(lines)
     assert len(set(lines)) == len(lines), "the end is not shown twice"
 
