@@ -47,7 +47,7 @@ class LogProgress(plain_tqdm):
                       bar_format="{desc}: {n_fmt}/{total_fmt} {unit} [{elapsed}<{remaining}, {rate_fmt}{postfix}]")
         self._shown_n: float | None = None
         self._last_line = time.monotonic()
-        self._beating = False
+        self._beating = self._closing = False
         super().__init__(*args, **kwargs)
         self._stop = threading.Event()
         if not self.disable:
@@ -64,8 +64,11 @@ class LogProgress(plain_tqdm):
                     self._beating = False
 
     def display(self, msg: str | None = None, pos: int | None = None) -> bool:
-        # a clear, or the same count again (the end) -- unless a heartbeat says it is still working
+        # a line per interval whatever asks for it (set_postfix refreshes at every step), the heartbeat's,
+        # and the end once; never a clear
         if msg == "" or (self.n == self._shown_n and not self._beating):
+            return True
+        if not (self._closing or self._beating) and time.monotonic() - self._last_line < LOG_INTERVAL_S:
             return True
         self._shown_n, self._last_line = self.n, time.monotonic()
         self.last_print_t = self._time()  # tqdm's own clock: its next line an interval after this one
@@ -76,6 +79,7 @@ class LogProgress(plain_tqdm):
     def close(self) -> None:
         if hasattr(self, "_stop"):
             self._stop.set()
+        self._closing = True
         super().close()
 
 

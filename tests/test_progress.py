@@ -44,3 +44,20 @@ def test_a_slow_step_still_gets_a_line_every_interval(monkeypatch, capsys):
     lines = capsys.readouterr().err.splitlines()
     assert sum(line.startswith("[progress] pretrain: 1/2 step") for line in lines) >= 3, lines
     assert lines[-1].startswith("[progress] pretrain: 2/2 step")
+
+
+def test_a_bar_refreshed_every_step_still_writes_one_line_an_interval(monkeypatch, capsys):
+    """set_postfix refreshes the bar at every step (the training loops call it so): in a log that must not
+    become a line per step."""
+    monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.3)
+    t0 = time.monotonic()
+    bar = progress.progress_bar(total=200, desc="train", unit="step")
+    for i in range(200):
+        time.sleep(0.005)
+        bar.set_postfix(loss=f"{1 / (i + 1):.4f}")
+        bar.update(1)
+    bar.close()
+    elapsed = time.monotonic() - t0
+    lines = capsys.readouterr().err.splitlines()
+    assert 1 <= len(lines) <= int(elapsed / 0.3) + 2, (elapsed, len(lines))
+    assert lines[-1].startswith("[progress] train: 200/200 step") and "loss=0.0050" in lines[-1]
