@@ -4,8 +4,9 @@ A log file of a long run should not grow by a carriage-return update per step, n
 ten minutes. On an interactive terminal a bar is ``tqdm``'s own. When stderr is not a terminal (a
 log file, a pipe, CI) a bar that lasts longer than :data:`LOG_INTERVAL_S` writes one plain line
 every :data:`LOG_INTERVAL_S` seconds (``[progress] demos h2r/…: 40/200 ep [01:02<04:08, …]``: what,
-how far, the rate) -- also while one slow step holds it (a heartbeat thread redraws it) -- and a
-last one when it ends; a shorter one writes nothing. ``enabled=False`` (``--no-progress``) writes
+how far, the rate) -- also while one slow step holds it, or while a run of bars each shorter than
+that would leave the log quiet (a heartbeat thread redraws the bar running then) -- and a last one
+when it ends; a short bar in a log that spoke recently writes nothing. ``enabled=False`` (``--no-progress``) writes
 nothing anywhere.
 """
 
@@ -22,6 +23,9 @@ from tqdm.std import tqdm as plain_tqdm
 
 #: Seconds between two progress lines in a log (and before the first).
 LOG_INTERVAL_S = 30.0
+#: When this process last wrote a progress line (its start before the first): the log's silence, which
+#: any bar running then breaks -- so a run of short bars is not silent for minutes either.
+_LAST_LINE = [time.monotonic()]
 
 
 class _NoBareBreaks:
@@ -54,9 +58,10 @@ class LogProgress(plain_tqdm):
             threading.Thread(target=self._heartbeat, name="progress-heartbeat", daemon=True).start()
 
     def _heartbeat(self) -> None:
-        """Redraw the bar when a slow step has kept it quiet for a whole interval."""
-        while not self._stop.wait(LOG_INTERVAL_S / 2):
-            if time.monotonic() - self._last_line >= LOG_INTERVAL_S:
+        """Redraw the bar when the log has been quiet for a whole interval (a slow step, or short bars
+        before this one that wrote nothing)."""
+        while not self._stop.wait(LOG_INTERVAL_S / 4):
+            if time.monotonic() - _LAST_LINE[0] >= LOG_INTERVAL_S:
                 self._beating = True
                 try:
                     self.refresh()
@@ -68,9 +73,10 @@ class LogProgress(plain_tqdm):
         # and the end once; never a clear
         if msg == "" or (self.n == self._shown_n and not self._beating):
             return True
-        if not (self._closing or self._beating) and time.monotonic() - self._last_line < LOG_INTERVAL_S:
+        if not (self._closing or self._beating) and time.monotonic() - _LAST_LINE[0] < LOG_INTERVAL_S:
             return True
         self._shown_n, self._last_line = self.n, time.monotonic()
+        _LAST_LINE[0] = self._last_line
         self.last_print_t = self._time()  # tqdm's own clock: its next line an interval after this one
         self.fp.write(f"[progress] {self.__str__() if msg is None else msg}".rstrip() + "\n")
         self.fp.flush()

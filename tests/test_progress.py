@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import time
 
+import pytest
+
 from h2r_base import progress
+
+
+@pytest.fixture(autouse=True)
+def _quiet_until_now(monkeypatch):
+    """Each test starts as a process that has just started: the log quiet since now."""
+    monkeypatch.setattr(progress, "_LAST_LINE", [time.monotonic()])
 
 
 def test_a_long_bar_writes_a_line_now_and_then_to_a_log(monkeypatch, capsys):
@@ -61,3 +69,16 @@ def test_a_bar_refreshed_every_step_still_writes_one_line_an_interval(monkeypatc
     lines = capsys.readouterr().err.splitlines()
     assert 1 <= len(lines) <= int(elapsed / 0.3) + 2, (elapsed, len(lines))
     assert lines[-1].startswith("[progress] train: 200/200 step") and "loss=0.0050" in lines[-1]
+
+
+def test_a_run_of_short_bars_is_not_silent_for_an_interval(monkeypatch, capsys):
+    """Ten bars of 0.1 s each, one after the other: none lasts an interval, the log still hears from them."""
+    monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.3)
+    for k in range(10):
+        bar = progress.progress_bar(total=2, desc=f"features {k}", unit="ep")
+        for _ in range(2):
+            time.sleep(0.05)
+            bar.update(1)
+        bar.close()
+    lines = capsys.readouterr().err.splitlines()
+    assert 2 <= len(lines) <= 8, lines  # ~1 s of work: a line every ~0.3 s, from whichever bar runs
