@@ -60,8 +60,9 @@ class LogProgress(plain_tqdm):
     def _heartbeat(self) -> None:
         """Redraw the bar when the log has been quiet for a whole interval (a slow step, or short bars
         before this one that wrote nothing)."""
-        while not self._stop.wait(LOG_INTERVAL_S / 4):
-            if time.monotonic() - _LAST_LINE[0] >= LOG_INTERVAL_S:
+        poll = LOG_INTERVAL_S / 10  # a look every 3 s: the log is never quiet for more than an interval
+        while not self._stop.wait(poll):
+            if time.monotonic() - _LAST_LINE[0] >= LOG_INTERVAL_S - poll:
                 self._beating = True
                 try:
                     self.refresh()
