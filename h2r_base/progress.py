@@ -50,7 +50,6 @@ class LogProgress(plain_tqdm):
                       maxinterval=max(LOG_INTERVAL_S, 10.0), ascii=True, dynamic_ncols=False, leave=True,
                       bar_format="{desc}: {n_fmt}/{total_fmt} {unit} [{elapsed}<{remaining}, {rate_fmt}{postfix}]")
         self._shown_n: float | None = None
-        self._last_line = time.monotonic()
         self._beating = self._closing = False
         super().__init__(*args, **kwargs)
         self._stop = threading.Event()
@@ -76,8 +75,7 @@ class LogProgress(plain_tqdm):
             return True
         if not (self._closing or self._beating) and time.monotonic() - _LAST_LINE[0] < LOG_INTERVAL_S:
             return True
-        self._shown_n, self._last_line = self.n, time.monotonic()
-        _LAST_LINE[0] = self._last_line
+        self._shown_n, _LAST_LINE[0] = self.n, time.monotonic()
         self.last_print_t = self._time()  # tqdm's own clock: its next line an interval after this one
         self.fp.write(f"[progress] {self.__str__() if msg is None else msg}".rstrip() + "\n")
         self.fp.flush()
