@@ -75,8 +75,9 @@ class LogProgress(plain_tqdm):
             return True
         if not (self._closing or self._beating) and time.monotonic() - _LAST_LINE[0] < LOG_INTERVAL_S:
             return True
+        # tqdm's own clock (last_print_t) stays tqdm's: iterating, it counts steps in a local and adds them
+        # only when that clock says a line is due, so moving it here counted steps twice (34/20 epochs)
         self._shown_n, _LAST_LINE[0] = self.n, time.monotonic()
-        self.last_print_t = self._time()  # tqdm's own clock: its next line an interval after this one
         self.fp.write(f"[progress] {self.__str__() if msg is None else msg}".rstrip() + "\n")
         self.fp.flush()
         return True

@@ -82,3 +82,19 @@ def test_a_run_of_short_bars_is_not_silent_for_an_interval(monkeypatch, capsys):
         bar.close()
     lines = capsys.readouterr().err.splitlines()
     assert 2 <= len(lines) <= 8, lines  # ~1 s of work: a line every ~0.3 s, from whichever bar runs
+
+
+def test_an_iterated_bar_counts_each_step_once_when_the_heartbeat_draws_it(monkeypatch, capsys):
+    """``for _ in bar``: tqdm counts in a local and adds what it counted when its clock says a line is due;
+    a heartbeat line in between must not move that clock (it did: the training bars of an ACT run
+    counted 34 of 20 epochs)."""
+    monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.2)
+    bar = progress.progress_bar(range(12), desc="train", unit="epoch")
+    for i in bar:
+        time.sleep(0.07 if i % 4 else 0.25)  # now and then a step longer than the interval
+        bar.set_postfix(loss="1")
+    lines = capsys.readouterr().err.splitlines()
+    counts = [int(line.split(": ")[1].split("/")[0]) for line in lines]
+    assert all(n <= 12 for n in counts) and "/? epoch" not in "".join(lines), lines
+    assert counts == sorted(counts) and lines[-1].startswith("[progress] train: 12/12 epoch"), lines
+    assert bar.n == 12
