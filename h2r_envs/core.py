@@ -194,6 +194,10 @@ class H2REnv(gym.Env):
     def privileged_state(self) -> np.ndarray:
         """The full task state (robot + objects + goal), float32 ``(d,)``, as ``obs_mode="state"``."""
 
+    #: Bumped whenever what :meth:`privileged_state` holds changes, so that cached demos (which store it)
+    #: and results of ``oracle-state`` are not reused across layouts.
+    state_version: str = "1"
+
     @classmethod
     def task_frame(cls, states: np.ndarray) -> np.ndarray:
         """The quantities of privileged states ``(..., d)`` that one frame determines, ``(..., k)``:

@@ -229,12 +229,13 @@ class DemoStore:
         action noise are part of it)."""
         from h2r_envs import experts
 
-        expert = experts.make(env_id)
+        made = experts.versions(env_id)
         extra: dict[str, Any] = {"env_options": dict(env_options)} if env_options else {}
         if action_noise:
             extra["action_noise"] = float(action_noise)
-        return self.meta(env_id, tuple(cameras), image_size, lighting, f"{type(expert).__name__}/{expert.version}",
-                         **extra)
+        if "state" in made:
+            extra["state_version"] = made["state"]
+        return self.meta(env_id, tuple(cameras), image_size, lighting, made["expert"], **extra)
 
     def find(self, meta: dict[str, Any]) -> DemoSet | None:
         """The existing entry keyed by ``meta`` with every indexed seed, or ``None`` (nothing is written)."""

@@ -247,7 +247,23 @@ class Run:
             **({"demo_source": {k: f"{r.source['format']}:{r.source['sha256']}" for k in by_task}}
                if r.source is not None else {}),
             **({"until_decided": True} if r.until_decided else {}),
+            # only where an expert or a state layout is past its first version, so that older ids stay
+            **({"task_versions": moved} if (moved := self._moved_versions()) else {}),
         }
+
+    def _moved_versions(self) -> dict[str, dict[str, str]]:
+        """Per task, the expert and state versions of :func:`h2r_envs.experts.versions`, for the tasks
+        where either is not ``1`` (imported demos: the state version only)."""
+        from h2r_envs import experts
+
+        out = {}
+        for p in self.plans:
+            v = experts.versions(p.spec.env_id)
+            if self.request.source is not None or v["expert"].endswith("/1"):
+                v.pop("expert")
+            if v:
+                out[p.spec.env_id] = v
+        return out
 
     # --- the steps ---------------------------------------------------------------------------------
     def demos(self, plan: TaskPlan) -> tuple[DemoSet, list[int]]:

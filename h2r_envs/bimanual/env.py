@@ -8,8 +8,12 @@ Replicas, not the real set-ups (see :mod:`h2r_envs.dualfranka.tasks`, :mod:`h2r_
 * Observation: ``pixels[<camera>]`` for ``front`` (a third-person view across the table, the
   default), ``left_wrist`` and ``right_wrist`` (robosuite's eye-in-hand cameras), 128x128 by default;
   ``agent_pos``: per arm (right, then left) end-effector position (3), quaternion (4, xyzw) and the
-  gripper's joint positions. ``obs_mode="state"``: every movable part's position and quaternion, every
-  fixture's position and yaw (sin, cos), then both arms' robosuite proprio-state.
+  gripper's joint positions. ``obs_mode="state"``: the task-frame state (:meth:`BimanualEnv.state_layout`
+  names every entry): per part its position, its yaw as ``(sin, cos)`` of its symmetry order times the
+  yaw (a ball: none) and its tilt (the x, y of its up axis; a fixture: none); per arm the end-effector
+  position, its rotation as the first two columns of the rotation matrix (continuous, no sign flips),
+  the gripper's closure (0 open, 1 closed), and every movable non-ball part's offset from the end-effector.
+  No velocities, no joint angles.
 * Frames come from our :class:`~h2r_envs.rendering.MujocoCameras` (fast settings, collision geoms
   hidden), not robosuite's camera observations.
 * ``reset(seed=s)`` fixes the episode: every part's position (uniform in its task region) and yaw
@@ -55,6 +59,9 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
 
     suite = ""
     robot = ""
+    #: Whether the gripper's first finger joint closes towards its lower limit.
+    fingers_close_down = False
+    state_version = "2"  # 1: parts' quaternions and robosuite's proprio-state
 
     def __init__(self, task: str, *, image_size: int = 128, **options):
         spec = task_spec(self.suite, task)
@@ -73,7 +80,15 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
         self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
         self._scene_lighting = SceneLighting(self._model, self._data)
         self._sites = {arm: r.eef_site_id["right"] for arm, r in zip(ARMS, self._rs.robots)}
+        # every reset puts the arms back in robosuite's init_qpos (no joint noise): constants of the robots
+        self._home = {arm: self.eef_pose(arm) for arm in ARMS}
+        model = self._rs.sim.model
+        lo, hi = model.jnt_range[model.joint_name2id(self._rs.robots[0].gripper["right"].joints[0])]
+        # the first finger joint's open and closed ends (robosuite: the Panda's finger closes towards its
+        # lower limit, the Robotiq's driver joint towards its upper one)
+        self._finger_open, self._finger_closed = (float(hi), float(lo)) if self.fingers_close_down else (float(lo), float(hi))
         self._movable = [p for p in self._task.parts if not p.fixed]
+        self._offset_parts = [p for p in self._movable if not p.ball]
         self._start_z = {p.name: 0.0 for p in self._movable}
         low = agent_pos_low(len(self._obs["robot0_gripper_qpos"]))
         self._pos_lo = np.concatenate([low, low])
@@ -87,6 +102,16 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
 
     def gripper_qpos(self, arm: str) -> np.ndarray:
         return np.array(self._obs[f"robot{ARMS.index(arm)}_gripper_qpos"])
+
+    def home_pose(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
+        """Where every episode starts ``arm``'s end-effector site (position, rotation matrix)."""
+        pos, rot = self._home[arm]
+        return pos.copy(), rot.copy()
+
+    def finger_closure(self, arm: str) -> float:
+        """How closed ``arm``'s gripper is: its first finger joint from fully open (0) to fully closed (1)."""
+        q = float(self._obs[f"robot{ARMS.index(arm)}_gripper_qpos"][0])
+        return (q - self._finger_open) / (self._finger_closed - self._finger_open)
 
     # --- hooks ------------------------------------------------------------------------------------
     def _sim_reset(self) -> None:
@@ -146,15 +171,36 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
 
     def _state_vector(self) -> np.ndarray:
         rs = self._rs
-        parts = []
+        out: list[np.ndarray] = []
         for p in self._task.parts:
-            if p.fixed:
-                yaw = np.arctan2(*rs.part_rot(p.name)[[1, 0], 0])
-                parts.append(np.concatenate([rs.part_pos(p.name), [np.sin(yaw), np.cos(yaw)]]))
-            else:
-                parts.append(np.concatenate([rs.part_pos(p.name), rs.part_quat(p.name)]))
-        proprio = [self._obs[f"robot{i}_proprio-state"] for i in range(len(ARMS))]
-        return np.concatenate([*parts, *proprio]).astype(np.float32)
+            out.append(rs.part_pos(p.name))
+            rot = rs.part_rot(p.name)
+            k = 0 if p.ball else p.yaw_order
+            if k:
+                heading = k * float(np.arctan2(rot[1, 0], rot[0, 0]))
+                out.append(np.array([np.sin(heading), np.cos(heading)]))
+            if not (p.fixed or p.ball):
+                out.append(rot[:2, 2])
+        hands = {arm: self.eef_pose(arm) for arm in ARMS}
+        for arm in ARMS:
+            pos, rot = hands[arm]
+            out += [pos, rot[:, 0], rot[:, 1], np.array([self.finger_closure(arm)])]
+            out += [rs.part_pos(p.name) - pos for p in self._offset_parts]
+        return np.concatenate(out).astype(np.float32)
+
+    def state_layout(self) -> list[tuple[str, int]]:
+        """``(name, size)`` of every piece of the state vector, in order."""
+        out: list[tuple[str, int]] = []
+        for p in self._task.parts:
+            out.append((f"{p.name}.pos", 3))
+            if not p.ball and p.yaw_order:
+                out.append((f"{p.name}.yaw{p.yaw_order}", 2))
+            if not (p.fixed or p.ball):
+                out.append((f"{p.name}.tilt", 2))
+        for arm in ARMS:
+            out += [(f"{arm}.eef_pos", 3), (f"{arm}.eef_rot6", 6), (f"{arm}.closure", 1)]
+            out += [(f"{arm}.to_{p.name}", 3) for p in self._offset_parts]
+        return out
 
     def privileged_state(self) -> np.ndarray:
         return self._state_vector()
@@ -169,6 +215,7 @@ class DualFrankaEnv(BimanualEnv):
 
     suite = "dualfranka"
     robot = "Panda"
+    fingers_close_down = True
 
 
 class DualUR5eEnv(BimanualEnv):

@@ -58,6 +58,10 @@ class Part:
             stops): ``None`` keeps robosuite's contacts.
         touch_site: A site of the MJCF object whose contact normal forces a MuJoCo touch sensor reads
             (the scale's ``pad``): ``info[f"{name}_grams"]``, the load on it in grams.
+        symmetry: How many headings about its vertical axis look the same: its yaw enters the state as
+            ``(sin, cos)`` of ``symmetry`` times the yaw, so that indistinguishable poses are one value
+            (``0``: round, no yaw in the state). ``None``: a box with equal x and y sides 4, any other box
+            2, an MJCF object 1.
     """
 
     name: str
@@ -72,6 +76,16 @@ class Part:
     ball: bool = False
     rolling: float | None = None
     touch_site: str | None = None
+    symmetry: int | None = None
+
+    @property
+    def yaw_order(self) -> int:
+        """:attr:`symmetry` with its default filled in."""
+        if self.symmetry is not None:
+            return self.symmetry
+        if self.size is None:
+            return 1
+        return 4 if self.size[0] == self.size[1] else 2
 
 
 @dataclass(frozen=True)

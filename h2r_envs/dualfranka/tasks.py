@@ -101,8 +101,8 @@ RED_SAUCE, PAPER = (0.7, 0.08, 0.05), (0.92, 0.9, 0.82)
 
 WEIGH_SAUCE = _declare("WeighSauce", "put the cup on the scale and pour the sauce into it", BimanualTask(
     parts=(Part("scale", (-0.04, 0.0, -0.03, 0.03), asset="bimanual/scale.xml", fixed=True, touch_site="pad"),
-           Part("cup", (-0.06, 0.02, 0.22, 0.30), asset="bimanual/cup.xml"),
-           Part("bottle", (-0.06, 0.0, -0.30, -0.22), asset="bimanual/bottle.xml", yaw_range=math.pi / 36),
+           Part("cup", (-0.06, 0.02, 0.22, 0.30), asset="bimanual/cup.xml", symmetry=0),
+           Part("bottle", (-0.06, 0.0, -0.30, -0.22), asset="bimanual/bottle.xml", yaw_range=math.pi / 36, symmetry=4),
            *(Part(f"sauce{i}", (dx, dx, dy, dy), size=(PARTICLE_RADIUS,) * 3, ball=True, rgba=RED_SAUCE,
                   rest_z=0.005 + PARTICLE_RADIUS, start_in="bottle") for i, (dx, dy) in enumerate(_GRID))),
     subgoals=_sauce_subgoals, success=lambda r: _cup_on_scale(r) and _poured(r) >= POURED),

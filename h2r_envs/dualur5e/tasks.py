@@ -51,8 +51,8 @@ def _declare(task: str, instruction: str, sim: BimanualTask, subgoals: tuple[str
 
 
 PLACE_BOWL = _declare("PlaceBowl", "place the green bowl on the blue bowl", BimanualTask(
-    parts=(Part("blue_bowl", (-0.06, 0.04, -0.30, -0.20), asset="bimanual/blue_bowl.xml"),
-           Part("green_bowl", (-0.06, 0.04, 0.20, 0.30), asset="bimanual/green_bowl.xml")),
+    parts=(Part("blue_bowl", (-0.06, 0.04, -0.30, -0.20), asset="bimanual/blue_bowl.xml", symmetry=0),
+           Part("green_bowl", (-0.06, 0.04, 0.20, 0.30), asset="bimanual/green_bowl.xml", symmetry=0)),
     subgoals=lambda r: {"blue_bowl_centred": abs(float(r.pos["blue_bowl"][1])) < 0.05 and not r.held("blue_bowl"),
                         "green_bowl_picked_up": _lifted(r, "green_bowl"), "bowl_placed": _bowl_placed(r)},
     success=_bowl_placed),

@@ -1,0 +1,151 @@
+"""The memoryless state-feedback experts of the replicas (h2r_envs/bimanual/feedback.py).
+
+What makes them imitable and able to label corrective data: the action is a function of the current
+state (an expert bound in the middle of an episode acts as one that ran from the start), and the
+expert finishes the task from states off its own path -- after random actions (a perturbed hand,
+perhaps a dropped object) and after an object is pushed aside.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from h2r_envs import experts
+from h2r_envs.bimanual.layout import ARMS
+from h2r_envs.experts.base import run_expert
+from h2r_envs.specs import env_ids
+
+#: Replica tasks whose expert is a state-feedback one.
+FEEDBACK = env_ids("bimanual")
+#: Those whose expert recovers from off its path (3 of 4 below). Not yet (measured at seeds 0-1, hands and
+#: nudges): PlaceToy 1 of 4 (the toy slips in the left hand and, carried to the handover, rests against
+#: the waiting right hand: the arms block each other), PlaceBowl 2 of 4 (a nudged bowl).
+RECOVERING = ["h2r/DualFranka-WeighSauce-v0", "h2r/DualFranka-SweepRubbish-v0", "h2r/DualUR5e-StackBlocks-v0"]
+#: Those whose expert still succeeds with DART noise 0.1 on every action dimension (seed 0). Not yet:
+#: WeighSauce, SweepRubbish, PlaceBowl (their grippers' hold command, 0, flips sign under the noise).
+NOISE_ROBUST = ["h2r/DualFranka-PlaceToy-v0", "h2r/DualUR5e-StackBlocks-v0"]
+#: The stated rate: of the episodes perturbed off the expert's path (20 seeds each way, ``slow``), at
+#: least this share still succeeds; the default suite's check: 3 of 4 (2 seeds each way).
+OFF_PATH_RATE = 0.8
+
+
+def _perturbed(env_id: str, seed: int, mode: str) -> bool:
+    """One episode of the expert with, at a step drawn from ``seed``, either 10 steps of uniformly random
+    arm motion (``hand``; the grippers do what the expert says) or the expert's own action while one movable part is pushed up to 3 cm and turned up to
+    0.3 rad (``nudge``). Returns its success."""
+    env = gym.make(env_id, obs_mode="state")
+    expert = experts.make(env_id)
+    rng = np.random.default_rng([seed, 7])
+    obs, info = env.reset(seed=seed)
+    expert.reset(env)
+    at = int(rng.integers(10, 160))
+    u = env.unwrapped
+    for t in range(env.spec.max_episode_steps):
+        a = expert(obs, info)
+        if mode == "hand" and at <= t < at + 10:  # the hands pushed about; the grippers as the expert says
+            arm = np.ones(a.shape, bool)
+            arm[[6, 13]] = False
+            a = np.where(arm, rng.uniform(-1.0, 1.0, a.shape), a).astype(np.float32)
+        if mode == "nudge" and t == at:
+            parts = [p for p in u._task.parts if not p.fixed]
+            p = parts[int(rng.integers(len(parts)))]
+            pos = u.robosuite_env.part_pos(p.name) + np.r_[rng.uniform(-0.03, 0.03, 2), 0.0]
+            u.robosuite_env.place({p.name: (pos, float(rng.uniform(-0.3, 0.3)))})
+            u.robosuite_env.sim.forward()
+        obs, _, _, _, info = env.step(a)
+        if info["is_success"]:
+            env.close()
+            return True
+    env.close()
+    return False
+
+
+@pytest.mark.parametrize("env_id", FEEDBACK)
+def test_the_action_is_a_function_of_the_state(env_id):
+    """An expert bound at step k of an episode gives the action of one that has run since the reset."""
+    env = gym.make(env_id, obs_mode="state")
+    running = experts.make(env_id)
+    obs, info = env.reset(seed=3)
+    running.reset(env)
+    for t in range(90):
+        a = running(obs, info)
+        if t in (0, 45, 89):
+            late = experts.make(env_id)
+            late.reset(env)
+            np.testing.assert_array_equal(late(obs, info), a, err_msg=f"step {t}")
+        obs, _, _, _, info = env.step(a)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", RECOVERING)
+def test_the_expert_succeeds_from_off_its_path(env_id):
+    """Perturbed hands and nudged objects: the expert recovers (3 of 4 here; the stated rate under ``slow``)."""
+    outcomes = [_perturbed(env_id, s, mode) for mode in ("hand", "nudge") for s in range(2)]
+    assert sum(outcomes) >= 3, outcomes
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["hand", "nudge"])
+@pytest.mark.parametrize("env_id", RECOVERING)
+def test_the_expert_succeeds_from_off_its_path_over_20_seeds(env_id, mode):
+    outcomes = [_perturbed(env_id, s, mode) for s in range(20)]
+    assert np.mean(outcomes) >= OFF_PATH_RATE, outcomes
+
+
+@pytest.mark.parametrize("env_id", NOISE_ROBUST)
+def test_noisy_demos_still_succeed(env_id):
+    """DART-style action noise (0.1, what corrective demos would use): the episode still succeeds."""
+    env = gym.make(env_id, obs_mode="state")
+    steps = list(run_expert(env, experts.make(env_id), 0, action_noise=0.1))
+    assert steps[-1].info["is_success"]
+    env.close()
+
+
+def offset_of(u, name: str) -> int:
+    """Where ``name`` starts in the state vector."""
+    out = 0
+    for n, k in u.state_layout():
+        if n == name:
+            return out
+        out += k
+    raise KeyError(name)
+
+
+def test_the_bimanual_state_is_task_frame():
+    """No velocities or quaternions: the named layout covers the vector, rotations are 6-D, each arm sees
+    every movable part's offset from its hand, and the vector does not move while nothing does."""
+    env = gym.make("h2r/DualUR5e-StackBlocks-v0", obs_mode="state")
+    obs, _ = env.reset(seed=0)
+    u = env.unwrapped
+    layout = dict(u.state_layout())
+    assert sum(layout.values()) == obs.shape[0] == env.observation_space.shape[0]
+    assert layout["red.yaw4"] == 2 and layout["right.eef_rot6"] == 6 and layout["left.to_blue"] == 3
+    names = [k for k, _ in u.state_layout()]
+    offset = offset_of(u, "left.to_blue")
+    hand, _ = u.eef_pose("left")
+    np.testing.assert_allclose(obs[offset:offset + 3], u.robosuite_env.part_pos("blue") - hand, atol=1e-6)
+    zero = np.zeros(env.action_space.shape, np.float32)
+    zero[[6, 13]] = -1.0  # grippers open, arms holding still
+    for _ in range(15):  # the grippers start part-closed: let them open
+        a, _, _, _, _ = env.step(zero)
+    assert abs(a[offset_of(u, "right.closure")]) < 0.05, "open is a closure of 0"
+    for _ in range(5):
+        b, _, _, _, _ = env.step(zero)
+    assert np.abs(b - a).max() < 0.01, "the state should hold still while the arms do"
+    assert set(ARMS) == {n.split(".")[0] for n in names if n.endswith(".eef_pos")}
+    env.close()
+
+
+def test_new_experts_and_states_key_new_demos_and_results_only():
+    """The dual-arm experts (version 2) and their task-frame state (state version 2) make new demo-store
+    keys; a suite still at its first versions keeps the keys it had."""
+    from h2r_eval.data import DemoStore
+
+    assert experts.versions("h2r/DualUR5e-StackBlocks-v0") == {"expert": "StackBlocksExpert/2", "state": "2"}
+    assert experts.versions("h2r/CortexBench-Assembly-v0") == {"expert": "MetaWorldExpert/1"}
+    store = DemoStore.__new__(DemoStore)
+    meta = store.expert_meta("h2r/DualUR5e-StackBlocks-v0", cameras=("front",), image_size=96)
+    assert meta["expert"] == "StackBlocksExpert/2" and meta["state_version"] == "2"
+    assert "state_version" not in store.expert_meta("h2r/CortexBench-Assembly-v0", cameras=("front",), image_size=96)
