@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from h2r_eval.catalogue import catalogue_drift, catalogue_markdown, load_figures, record_figures
@@ -17,11 +18,14 @@ def test_the_committed_catalogue_is_what_the_registry_says():
 
 def test_a_row_edited_by_hand_is_caught():
     text = PAGE.read_text()
-    edited = text.replace("| 46/50 (seeds 0–49) |", "| 50/50 (seeds 0–49) |", 1)
+    measured = re.search(r"\| (\d+)/50 \(seeds 0–49\) \|", text)  # the first row measured over 50 seeds
+    assert measured is not None
+    fake = "49/50" if measured.group(1) == "50" else "50/50"
+    edited = text.replace(measured.group(0), f"| {fake} (seeds 0–49) |", 1)
     assert edited != text
     drift = catalogue_drift(edited)
-    assert any(line.startswith("-") and "50/50" in line for line in drift)
-    assert any(line.startswith("+") and "46/50" in line for line in drift)
+    assert any(line.startswith("-") and fake in line for line in drift)
+    assert any(line.startswith("+") and f"{measured.group(1)}/50" in line for line in drift)
 
 
 def test_every_registered_task_has_measured_figures_and_a_page():
