@@ -26,6 +26,8 @@ RECOVERING = ["h2r/DualFranka-WeighSauce-v0", "h2r/DualFranka-SweepRubbish-v0", 
 #: Those whose expert still succeeds with DART noise 0.1 on every action dimension (seed 0). Not yet:
 #: WeighSauce, SweepRubbish, PlaceBowl (their grippers' hold command, 0, flips sign under the noise).
 NOISE_ROBUST = ["h2r/DualFranka-PlaceToy-v0", "h2r/DualUR5e-StackBlocks-v0"]
+#: The task whose recovery tests are in the default run.
+DEFAULT_RUN = "h2r/DualUR5e-StackBlocks-v0"
 #: The stated rate: of the episodes perturbed off the expert's path (20 seeds each way, ``slow``), at
 #: least this share still succeeds; the default suite's check: 3 of 4 (2 seeds each way).
 OFF_PATH_RATE = 0.8
@@ -79,9 +81,10 @@ def test_the_action_is_a_function_of_the_state(env_id):
     env.close()
 
 
-@pytest.mark.parametrize("env_id", RECOVERING)
+@pytest.mark.parametrize("env_id", [pytest.param(e, marks=() if e == DEFAULT_RUN else pytest.mark.slow) for e in RECOVERING])
 def test_the_expert_succeeds_from_off_its_path(env_id):
-    """Perturbed hands and nudged objects: the expert recovers (3 of 4 here; the stated rate under ``slow``)."""
+    """Perturbed hands and nudged objects: the expert recovers (3 of 4 here; the stated rate under ``slow``).
+    StackBlocks in the default run, the others under ``slow`` (a minute each)."""
     outcomes = [_perturbed(env_id, s, mode) for mode in ("hand", "nudge") for s in range(2)]
     assert sum(outcomes) >= 3, outcomes
 
@@ -94,7 +97,7 @@ def test_the_expert_succeeds_from_off_its_path_over_20_seeds(env_id, mode):
     assert np.mean(outcomes) >= OFF_PATH_RATE, outcomes
 
 
-@pytest.mark.parametrize("env_id", NOISE_ROBUST)
+@pytest.mark.parametrize("env_id", [pytest.param(e, marks=() if e == DEFAULT_RUN else pytest.mark.slow) for e in NOISE_ROBUST])
 def test_noisy_demos_still_succeed(env_id):
     """DART-style action noise (0.1, what corrective demos would use): the episode still succeeds."""
     env = gym.make(env_id, obs_mode="state")
