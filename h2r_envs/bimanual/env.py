@@ -34,6 +34,7 @@ from h2r_envs.bimanual.layout import ARMS, MUJOCO_CAMERA, Readout
 from h2r_envs.bimanual.scene import TABLE_OFFSET, scene_class
 from h2r_envs.core import H2REnv
 from h2r_envs.lighting import SceneLighting
+from h2r_envs.osc import yaw
 from h2r_envs.rendering import MujocoCameras
 from h2r_envs.robomimic.robosuite_setup import (
     COLLISION_GROUPS,
@@ -110,7 +111,7 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
 
     def finger_closure(self, arm: str) -> float:
         """How closed ``arm``'s gripper is: its first finger joint from fully open (0) to fully closed (1)."""
-        q = float(self._obs[f"robot{ARMS.index(arm)}_gripper_qpos"][0])
+        q = float(self.gripper_qpos(arm)[0])
         return (q - self._finger_open) / (self._finger_closed - self._finger_open)
 
     # --- hooks ------------------------------------------------------------------------------------
@@ -175,9 +176,8 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
         for p in self._task.parts:
             out.append(rs.part_pos(p.name))
             rot = rs.part_rot(p.name)
-            k = 0 if p.ball else p.yaw_order
-            if k:
-                heading = k * float(np.arctan2(rot[1, 0], rot[0, 0]))
+            if p.yaw_order:
+                heading = p.yaw_order * yaw(rot)
                 out.append(np.array([np.sin(heading), np.cos(heading)]))
             if not (p.fixed or p.ball):
                 out.append(rot[:2, 2])
@@ -193,7 +193,7 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
         out: list[tuple[str, int]] = []
         for p in self._task.parts:
             out.append((f"{p.name}.pos", 3))
-            if not p.ball and p.yaw_order:
+            if p.yaw_order:
                 out.append((f"{p.name}.yaw{p.yaw_order}", 2))
             if not (p.fixed or p.ball):
                 out.append((f"{p.name}.tilt", 2))

@@ -51,7 +51,8 @@ KEEP_CLOSED = 0.015
 TURN_OK = 0.12
 #: An object is released within this (m) of its goal, horizontally and vertically.
 RELEASE_AT = 0.008
-#: Fingers this far (share of their travel) from open count as shut.
+#: Fingers closed more than this (share of their travel, beyond any preshape) count as shut: a hand
+#: closing on its object then keeps closing within :data:`KEEP_CLOSED`.
 SHUT = 0.15
 #: How far (share of their range) the fingers may be from a preshape before they are moved to it.
 PRESHAPE_SLACK = 0.05
@@ -111,20 +112,13 @@ class FeedbackExpert(Expert):
         """How closed ``arm``'s gripper is, 0 (fully open) to 1 (see :meth:`BimanualEnv.finger_closure`)."""
         return float(self.env.finger_closure(arm))
 
-    def shut(self, arm: str) -> bool:
-        """``arm``'s fingers are away from open by more than :data:`SHUT`."""
-        return self.closure(arm) > SHUT
-
-    def grasp_rot(self, arm: str, name: str, period: float = np.pi / 2) -> np.ndarray:
-        """``arm``'s down-pointing gripper turned to the part's yaw modulo ``period``."""
-        r0 = self._r0[arm]
-        return rz(wrap(yaw(self._rs.part_rot(name)) - yaw(r0), period)) @ r0
-
     # --- the rules -------------------------------------------------------------------------------------
-    def _funnel(self, at: np.ndarray, hand: np.ndarray) -> np.ndarray:
-        """The target on the way down to ``at``: above it by the horizontal error times :data:`SLOPE`."""
+    @staticmethod
+    def _funnel(at: np.ndarray, hand: np.ndarray, top: float = HOVER) -> np.ndarray:
+        """The target on the way down to ``at`` from ``hand`` (or what it holds): above it by the horizontal
+        error times :data:`SLOPE`, at most ``top``."""
         xy = float(np.linalg.norm(at[:2] - hand[:2]))
-        return at + [0.0, 0.0, float(np.clip((xy - FUNNEL_FLOOR) * SLOPE, 0.0, HOVER))]
+        return at + [0.0, 0.0, float(np.clip((xy - FUNNEL_FLOOR) * SLOPE, 0.0, top))]
 
     def approach(self, arm: str, at: np.ndarray, rot: np.ndarray, *, preshape: float = 0.0) -> Command:
         """Down the funnel to the grasp point ``at``; close there (see the module docstring). With
@@ -147,8 +141,7 @@ class FeedbackExpert(Expert):
 
     def carry(self, arm: str, name: str, goal: np.ndarray, *, release: bool = True, gentle: bool = False) -> Command:
         """Holding ``name``: move it so that its origin reaches ``goal`` (up, over, down); open there
-        (``release=False``: hold it there; ``gentle``: open only until the fingers are no longer shut,
-        see :meth:`release_grip`)."""
+        (``release=False``: hold it there; ``gentle``: open only a little, see :meth:`release_grip`)."""
         hand, cur = self.env.eef_pose(arm)
         obj = self.pos(name)
         offset = hand - obj  # where the hand is relative to what it holds
@@ -159,7 +152,7 @@ class FeedbackExpert(Expert):
         if xy > 0.05 and obj[2] < travel - 0.05:
             # low and far from the goal: straight up first (dragging it would knock the others over)
             return Command(np.array([*obj[:2], travel]) + offset, rot, CLOSED, FAST)
-        down = goal + [0.0, 0.0, float(np.clip((xy - FUNNEL_FLOOR) * SLOPE, 0.0, travel - goal[2]))]
+        down = self._funnel(goal, obj, top=travel - goal[2])
         grip = CLOSED
         if release and xy < RELEASE_AT and abs(float(err[2])) < RELEASE_AT:
             grip = self.release_grip(arm) if gentle else OPEN

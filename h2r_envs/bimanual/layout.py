@@ -61,7 +61,7 @@ class Part:
         symmetry: How many headings about its vertical axis look the same: its yaw enters the state as
             ``(sin, cos)`` of ``symmetry`` times the yaw, so that indistinguishable poses are one value
             (``0``: round, no yaw in the state). ``None``: a box with equal x and y sides 4, any other box
-            2, an MJCF object 1.
+            2, an MJCF object 1; a ball has no yaw in the state.
     """
 
     name: str
@@ -80,7 +80,9 @@ class Part:
 
     @property
     def yaw_order(self) -> int:
-        """:attr:`symmetry` with its default filled in."""
+        """:attr:`symmetry` with its default filled in (a ball: 0, no yaw)."""
+        if self.ball:
+            return 0
         if self.symmetry is not None:
             return self.symmetry
         if self.size is None:
