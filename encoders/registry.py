@@ -119,7 +119,7 @@ def _check_supported(card: Card) -> None:
 def _missing_weights(card: Card, path: Path) -> CheckpointError:
     hint = f"; build it with `{card.build_command}`" if card.build_command else ""
     return CheckpointError(f"weights for '{card.name}' not found at {path}: put the file there (or set "
-                           f"$H2R_WEIGHTS, or pass checkpoint=...){hint}; source: {card.source}")
+                           f"$H2R_WEIGHTS, or pass --checkpoint PATH, checkpoint= in Python){hint}; source: {card.source}")
 
 
 def names() -> list[str]:

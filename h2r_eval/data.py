@@ -195,6 +195,14 @@ class DemoSet:
         self.index[str(seed)] = {"sha256": file_sha256(path), "length": len(ep), "success": ep.succeeded}
         return True
 
+    def missing(self, seeds: list[int]) -> list[int]:
+        """The seeds of ``seeds`` that have no episode file to use: an indexed file deleted since (what a
+        damaged file's error advises) leaves the index, an unindexed one written before a kill is adopted
+        (:meth:`adopt_unindexed`); what is left is to be recorded (the same seed gives the same file)."""
+        for s in [s for s in seeds if str(s) in self.index and not self.episode_path(s).is_file()]:
+            del self.index[str(s)]
+        return [s for s in seeds if str(s) not in self.index and not self.adopt_unindexed(s)]
+
     def successful_seeds(self) -> list[int]:
         return [s for s in self.seeds if self.index[str(s)]["success"]]
 
@@ -274,15 +282,15 @@ class DemoStore:
         expert = experts.make(env_id)
         demo_set = self.open(self.expert_meta(env_id, cameras=cameras, image_size=image_size, lighting=lighting,
                                               env_options=env_options, action_noise=action_noise), list(seeds))
-        # an indexed file deleted since (what a damaged file's error advises) is recorded again: same seed, same file
-        for s in [s for s in seeds if str(s) in demo_set.index and not demo_set.episode_path(s).is_file()]:
-            del demo_set.index[str(s)]
-        missing = [s for s in seeds if str(s) not in demo_set.index and not demo_set.adopt_unindexed(s)]
+        missing = demo_set.missing(seeds)
         expert_steps = 0
+        kwargs = {**(env_options or {}), "cameras": tuple(cameras), "image_size": image_size, "lighting": lighting}
+        if max_episode_steps is not None:
+            kwargs["max_episode_steps"] = max_episode_steps
+        reused = [s for s in seeds if s not in missing]
+        if reused:
+            check_first_state(demo_set, reused[0], kwargs)
         if missing:
-            kwargs = {**(env_options or {}), "cameras": tuple(cameras), "image_size": image_size, "lighting": lighting}
-            if max_episode_steps is not None:
-                kwargs["max_episode_steps"] = max_episode_steps
             bar = progress_bar(total=len(missing), desc=f"demos {env_id}", unit="ep", enabled=progress)
             try:
                 if workers > 1 and len(missing) > 1:
@@ -302,6 +310,35 @@ class DemoStore:
                 bar.close()
         atomic_write_json(demo_set.directory / "index.json", demo_set.index)
         return demo_set, expert_steps
+
+
+def check_first_state(demo_set: DemoSet, seed: int, kwargs: dict[str, Any]) -> None:
+    """Refuse an entry whose episode ``seed`` does not start where the env now resets to.
+
+    The key holds the expert's and the state's versions, but code changed without a version bump (or
+    an entry recorded by uncommitted code) would otherwise train a policy on states the evaluation
+    never shows it. One reset in state mode, compared with the episode's first state and proprioception.
+
+    Raises:
+        DemoFileError: they differ (one line: the entry, the largest difference, what to do).
+    """
+    import gymnasium as gym
+
+    ep = demo_set.episode(seed)
+    env = gym.make(demo_set.env_id, **{**{k: v for k, v in kwargs.items() if k != "cameras"}, "obs_mode": "state"})
+    try:
+        env.reset(seed=seed)
+        state, agent_pos = env.unwrapped.privileged_state(), env.unwrapped.agent_pos()
+    finally:
+        env.close()
+    for what, now, then in (("state", state, ep.state[0]), ("proprioception", agent_pos, ep.agent_pos[0])):
+        gap = np.abs(now - then) if now.shape == then.shape else None
+        if gap is None or (gap > 1e-5).any():
+            diff = "its size differs" if gap is None else (
+                f"by up to {float(gap.max()):.3g} in dims {np.nonzero(gap > 1e-5)[0].tolist()[:8]}")
+            raise DemoFileError(f"demos {demo_set.directory}: the first {what} of seed {seed} is not what {demo_set.env_id} "
+                                f"resets to now ({diff}): recorded by other code; delete that folder to record them again "
+                                f"(and bump the env's state_version or the expert's version if the change was meant)")
 
 
 _EXPERTS: dict[str, Any] = {}
@@ -342,20 +379,21 @@ def _record_in_workers(demo_set: DemoSet, env_id: str, kwargs: dict[str, Any], s
     return steps
 
 
-def record_episode(env, expert, seed: int, *, action_noise: float = 0.0) -> Episode:
-    """One expert episode from ``reset(seed=seed)`` (see :func:`h2r_envs.experts.run_expert`).
+def record_episode(env, expert, seed: int, *, action_noise: float = 0.0, policy=None) -> Episode:
+    """One expert episode from ``reset(seed=seed)`` (see :func:`h2r_envs.experts.run_expert`; with
+    ``policy``, the policy's actions run and the expert's are the labels).
 
     Each step's observation (before the action), the privileged state, the expert's action and the
-    outcome are kept.
+    outcome are kept. An env made with ``obs_mode="state"`` gives an episode without pixels.
     """
-    cams = env.unwrapped.cameras
+    cams = env.unwrapped.cameras if env.unwrapped.obs_mode != "state" else ()
     frames: dict[str, list[np.ndarray]] = {c: [] for c in cams}
     agent_pos, states, actions, rewards, success, subgoals, warnings = [], [], [], [], [], [], []
     names = env.unwrapped.task_spec.subgoals
-    for step in run_expert(env, expert, seed, action_noise=action_noise):
+    for step in run_expert(env, expert, seed, action_noise=action_noise, policy=policy):
         for c in cams:
             frames[c].append(step.obs["pixels"][c])
-        agent_pos.append(step.obs["agent_pos"])
+        agent_pos.append(step.agent_pos)
         states.append(step.state)
         actions.append(step.action)
         rewards.append(step.reward)

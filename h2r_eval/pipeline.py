@@ -22,6 +22,8 @@ from h2r_base.storage import h2r_home
 from h2r_envs.core import check_choice, check_env_options, env_option_defaults
 from h2r_envs.lighting import LIGHTING_MODES
 from h2r_envs.specs import TaskSpec, suite_specs
+from h2r_eval import dagger
+from h2r_eval.dagger import check_labellers, dagger_rounds
 from h2r_eval.data import DemoSet, DemoStore
 from h2r_eval.features import FeatureCache
 from h2r_eval.policies import get_policy, load_actor
@@ -65,8 +67,9 @@ class RunRequest:
     workers: int = 1
     """Processes the demos are recorded and the evaluation envs run in (outcomes do not depend on it)."""
     demos: str = EXPERT
-    """Where the training demos come from: ``expert`` (recorded by the task's expert) or
-    ``FORMAT:PATH``, a file imported into the demo store (``robomimic:low_dim.hdf5``; one task)."""
+    """Where the training demos come from: ``expert`` (recorded by the task's expert), ``expert+dagger:R``
+    (those, then ``R`` DAgger rounds: :mod:`h2r_eval.dagger`) or ``FORMAT:PATH``, a file imported into the
+    demo store (``robomimic:low_dim.hdf5``; one task)."""
     until_decided: bool = False
     """Sequential evaluation (:mod:`h2r_eval.sequential`): cells may stop before the preset's episodes;
     part of the configuration, so such a run never shares a result file with a fixed-length one."""
@@ -108,6 +111,8 @@ class RunRequest:
         encoders.check_encoder(self.encoder, self.checkpoint)
         self.encoder_card = encoders.card_reference(self.encoder)
         specs = self.specs()
+        if dagger_rounds(self.demos):
+            check_labellers(specs)
         for spec in specs:
             for cam in self.cameras or ():
                 check_choice(f"camera of {spec.env_id}", cam, spec.cameras)
@@ -140,11 +145,12 @@ HARNESS_OPTIONS = {"image_size": "--preset-option image_size=N", "cameras": "--c
 
 def imported_source(request: RunRequest) -> tuple[str, Path] | None:
     """``(format, path)`` of a ``--demos FORMAT:PATH`` request, ``None`` for expert demos."""
-    if request.demos == EXPERT:
+    if request.demos == EXPERT or dagger_rounds(request.demos) is not None:
         return None
     fmt, sep, path = request.demos.partition(":")
     if not sep or not fmt or not path:
-        raise ConfigError(f"demos must be 'expert' or FORMAT:PATH (e.g. robomimic:demo.hdf5), got '{request.demos}'")
+        raise ConfigError(f"demos must be 'expert', 'expert+dagger:ROUNDS' or FORMAT:PATH (e.g. robomimic:demo.hdf5), "
+                          f"got '{request.demos}'")
     return fmt, Path(path)
 
 
@@ -247,6 +253,7 @@ class Run:
             **({"demo_source": {k: f"{r.source['format']}:{r.source['sha256']}" for k in by_task}}
                if r.source is not None else {}),
             **({"until_decided": True} if r.until_decided else {}),
+            **({"dagger_rounds": rounds} if (rounds := dagger_rounds(r.demos)) else {}),
             # only where an expert or a state layout is past its first version, so that older ids stay
             **({"task_versions": moved} if (moved := self._moved_versions()) else {}),
         }
@@ -314,19 +321,21 @@ class Run:
         root = Path(self.request.save_policies) if self.request.save_policies is not None else h2r_home() / "policies"
         return root / self.record.id / f"{plan.spec.task}-seed{seed}"
 
-    def train(self, plan: TaskPlan, episodes: list[dict], seed: int) -> tuple[Actor, list[dict]]:
-        """Train one policy; with ``eval_every``, also evaluate it during training (returned checkpoints)."""
-        checkpoints: list[dict] = []
+    def train(self, plan: TaskPlan, episodes: list[dict], seed: int, *, desc: str | None = None,
+              checkpoints: bool = True) -> tuple[Actor, list[dict]]:
+        """Train one policy; with ``eval_every`` (and ``checkpoints``), also evaluate it during training
+        (returned checkpoints)."""
+        evaluated: list[dict] = []
 
         def on_checkpoint(actor: Actor, epoch: int) -> None:
             result = self.evaluate(plan, actor, seed, desc=f"eval {plan.spec.task} seed {seed} epoch {epoch}")
-            checkpoints.append({"epoch": epoch, "success_rate": _rate(result.episodes), "episodes": result.episodes})
+            evaluated.append({"epoch": epoch, "success_rate": _rate(result.episodes), "episodes": result.episodes})
 
+        every = self.request.eval_every if checkpoints else None
         context = TrainContext(encoder=self.encoder, cameras=plan.cameras, progress=self.request.progress,
-                               desc=f"train {self.policy.name} {plan.spec.task} seed {seed}",
-                               checkpoint_every=self.request.eval_every,
-                               on_checkpoint=on_checkpoint if self.request.eval_every else None)
-        return self.policy.train(episodes, plan.policy_config, seed, context), checkpoints
+                               desc=desc or f"train {self.policy.name} {plan.spec.task} seed {seed}",
+                               checkpoint_every=every, on_checkpoint=on_checkpoint if every else None)
+        return self.policy.train(episodes, plan.policy_config, seed, context), evaluated
 
     def evaluate(self, plan: TaskPlan, actor: Actor, seed: int, *, seeds=None, finished=None, on_episode=None,
                  desc=None):
@@ -338,7 +347,7 @@ class Run:
                         finished=finished, on_episode=on_episode, progress=r.progress,
                         desc=desc or f"eval {plan.spec.task} seed {seed}")
 
-    def run_cell(self, plan: TaskPlan, episodes: list[dict], n_demos: int, seed: int) -> None:
+    def run_cell(self, plan: TaskPlan, episodes: list[dict], demos: DemoSet, good: list[int], seed: int) -> None:
         """Train, evaluate and save one (task, training seed) cell, resuming a partial one.
 
         A partial cell (killed during its evaluation) keeps its finished episodes; its trained policy
@@ -350,9 +359,12 @@ class Run:
         if cell is not None and (policy_dir / CARD_FILE).is_file():
             actor = load_actor(policy_dir, self.encoder)
         else:
-            actor, checkpoints = self.train(plan, episodes, seed)  # the same policy as before a kill
+            rounds = dagger_rounds(self.request.demos)
+            # the same policy as before a kill
+            actor, checkpoints = (dagger.train(self, plan, demos, good, episodes, seed, rounds) if rounds
+                                  else self.train(plan, episodes, seed))
             actor.save(policy_dir)
-            cell = {"partial": True, "episodes": (cell or {}).get("episodes", []), "demos_used": n_demos,
+            cell = {"partial": True, "episodes": (cell or {}).get("episodes", []), "demos_used": len(good),
                     "final_train_loss": actor.losses[-1] if actor.losses else None,
                     "gradient_steps": actor.gradient_steps, "checkpoints": checkpoints,
                     "machine": machine()}
@@ -420,7 +432,7 @@ def run(request: RunRequest) -> RunRecord:
         demos, good = job.demos(plan)
         episodes = job.training_episodes(plan, demos, good)
         for seed in todo:
-            job.run_cell(plan, episodes, len(good), seed)
+            job.run_cell(plan, episodes, demos, good, seed)
     job.record.data["complete"] = all(job.record.has(p.spec.env_id, s) for p in job.plans for s in seeds)
     job.record.time(total_s=time.perf_counter() - t_start)
     job.record.note_peak_rss()

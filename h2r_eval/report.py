@@ -87,6 +87,8 @@ def protocol(run: dict[str, Any]) -> str:
     for source in dict.fromkeys(cfg.get("demo_source", {}).values()):
         fmt, _, sha = source.partition(":")
         parts.append(f"demos {fmt}:{sha[:8]}")
+    if rounds := cfg.get("dagger_rounds"):
+        parts.append(f"dagger {rounds} round{'s' if rounds > 1 else ''}")
     words, rest = _demo_words(cfg.get("tasks", []), cfg.get("env_options", {}))
     parts += words + [f"{k}={v}" for k, v in sorted(rest.items())]
     defaults = get_policy(cfg["policy"]).config().as_dict()

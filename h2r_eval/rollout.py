@@ -124,6 +124,21 @@ class EpisodeRecord:
         return done
 
 
+def actor_inputs(encoder: Encoder, reads: str, cameras: tuple[str, ...], frames: dict[str, np.ndarray] | None,
+                 states: np.ndarray | None = None) -> Any:
+    """What an actor that ``reads`` this gets for a batch: the encoder's pooled features ``(B, C*D)`` (the
+    cameras concatenated), its tokens ``{camera: (B, N, D)}`` or the frames themselves; a pseudo-encoder
+    (no pixels) reads ``states`` ``(B, d)`` instead of ``frames``."""
+    if not encoder.needs_pixels:
+        return encoder.encode(None, state=states).numpy()
+    assert frames is not None, f"{encoder.name} reads pixels"
+    if reads == "pixels":
+        return frames
+    if reads == "tokens":
+        return {c: encoder.tokens(frames[c]).numpy() for c in cameras}
+    return np.concatenate([encoder.encode(frames[c]).numpy() for c in cameras], axis=1)
+
+
 class Observer:
     """Turns the current state of the active envs into what the actor reads, timing and counting frames."""
 
@@ -136,20 +151,16 @@ class Observer:
         enc = self.encoder
         t0 = time.perf_counter()
         if not enc.needs_pixels:  # a pseudo-encoder over the privileged state
-            x = enc.encode(None, state=np.stack(envs.call("privileged_state", slots))).numpy()
+            x = actor_inputs(enc, self.reads, self.cameras, None, np.stack(envs.call("privileged_state", slots)))
             self.timings.encode += time.perf_counter() - t0
             return x
         views = envs.call("render_pixels", slots)
         frames = {c: np.stack([v[c] for v in views]) for c in self.cameras}
         t1 = time.perf_counter()
         self.timings.render += t1 - t0
-        if self.reads == "pixels":
-            return frames
-        self.frames_encoded += len(slots) * len(self.cameras)
-        if self.reads == "tokens":
-            x = {c: enc.tokens(frames[c]).numpy() for c in self.cameras}
-        else:
-            x = np.concatenate([enc.encode(frames[c]).numpy() for c in self.cameras], axis=1)
+        if self.reads != "pixels":
+            self.frames_encoded += len(slots) * len(self.cameras)
+        x = actor_inputs(enc, self.reads, self.cameras, frames)
         self.timings.encode += time.perf_counter() - t1
         return x
 

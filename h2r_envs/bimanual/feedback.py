@@ -87,6 +87,7 @@ class FeedbackExpert(Expert):
     """The shared rules; a subclass says per arm what to do in :meth:`command`."""
 
     version = "2"
+    labels_any_state = True
     carry_z = CARRY_Z
 
     def reset(self, env) -> None:

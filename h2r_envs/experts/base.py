@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,6 +22,10 @@ class Expert(ABC):
 
     #: Bumped whenever the expert's behaviour changes, so cached demos are not reused across versions.
     version: str = "1"
+    #: Whether its action is a function of the env's current state alone: bound with :meth:`reset` at any
+    #: step of an episode it acts as if it had run from the start, so it can label states off its own
+    #: path (what DAgger needs). An expert that keeps phases or counters between steps cannot.
+    labels_any_state: bool = False
 
     def __init__(self, spec: TaskSpec):
         self.spec = spec
@@ -52,13 +56,16 @@ class ExpertStep:
     """The reward of the step."""
     info: dict[str, Any]
     """The ``info`` after the action."""
+    agent_pos: np.ndarray
+    """The proprioception at that observation (``obs["agent_pos"]``; also in state mode)."""
 
 
 #: The second word of the seed of :func:`run_expert`'s action noise (the first is the episode's seed).
 NOISE_STREAM = 0x4E015E
 
 
-def run_expert(env: gym.Env, expert: Expert, seed: int, *, action_noise: float = 0.0) -> Iterator[ExpertStep]:
+def run_expert(env: gym.Env, expert: Expert, seed: int, *, action_noise: float = 0.0,
+               policy: Callable[[Any, np.ndarray], np.ndarray] | None = None) -> Iterator[ExpertStep]:
     """Run ``expert`` on ``env`` from ``reset(seed=seed)`` until success, termination or truncation.
 
     The expert acts only through ``env.step``. Yields one :class:`ExpertStep` per step.
@@ -68,21 +75,27 @@ def run_expert(env: gym.Env, expert: Expert, seed: int, *, action_noise: float =
             the env executes (then clipped to ``[-1, 1]``), drawn from a generator seeded by ``seed``;
             each step still records the expert's own action. Demos recorded so visit states off the
             expert's path, labelled with how the expert corrects them (DART, Laskey et al. 2017).
+        policy: ``(obs, privileged state) -> action``: what the env executes instead of the expert's
+            action (clipped to ``[-1, 1]``), each step still recording the expert's action as its label
+            (DAgger, Ross et al. 2011). The expert must label any state (:attr:`Expert.labels_any_state`);
+            the episode also ends at a simulator warning, as an evaluation episode does.
     """
     if action_noise < 0:
         raise ValueError(f"action_noise must be >= 0, got {action_noise}")
+    if policy is not None and not expert.labels_any_state:
+        raise ValueError(f"{type(expert).__name__} cannot label the states of another policy (labels_any_state is false)")
     rng = np.random.default_rng([seed, NOISE_STREAM]) if action_noise > 0 else None
     obs, info = env.reset(seed=seed)
     expert.reset(env)
     base = env.unwrapped
     while True:
-        state = base.privileged_state()
+        state, agent_pos = base.privileged_state(), base.agent_pos()
         action = np.asarray(expert(obs, info), np.float32)
-        executed = action
+        executed = action if policy is None else np.clip(np.asarray(policy(obs, state), np.float32), -1.0, 1.0)
         if rng is not None:
-            executed = np.clip(action + rng.normal(0.0, action_noise, action.shape), -1.0, 1.0).astype(np.float32)
+            executed = np.clip(executed + rng.normal(0.0, action_noise, action.shape), -1.0, 1.0).astype(np.float32)
         next_obs, reward, terminated, truncated, info = env.step(executed)
-        yield ExpertStep(obs, state, action, float(reward), info)
+        yield ExpertStep(obs, state, action, float(reward), info, agent_pos)
         obs = next_obs
-        if info["is_success"] or terminated or truncated:
+        if info["is_success"] or terminated or truncated or (policy is not None and info["physics_warnings"] > 0):
             return

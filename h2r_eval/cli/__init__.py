@@ -2,7 +2,7 @@
 
     h2r-eval --encoder E[,E2,...] --suite S --policy P [--tasks T ...] [--seeds 0,1,2] [--preset quick]
              [--mode frozen|finetune] [--inputs pooled|tokens] [--temporal-ensemble C]
-             [--option KEY=VALUE ...] [--save-policies DIR] [--demos expert|FORMAT:PATH]
+             [--option KEY=VALUE ...] [--save-policies DIR] [--demos expert|expert+dagger:R|FORMAT:PATH]
     h2r-eval demos record --suite S [--tasks T ...] [--n N] [--preset P]
     h2r-eval demos export --suite S --tasks T [--n N] --to DIR
     h2r-eval demos import FORMAT FILE --env ID [--cameras C] [--image-size 84]
@@ -150,9 +150,10 @@ def _add_run(sub) -> None:
     run.add_argument("--eval-every", type=_positive, metavar="EPOCHS",
                      help="also evaluate every EPOCHS epochs (for max-over-training; the final checkpoint is the default)")
     run.add_argument("--demos", default="expert", metavar="SOURCE",
-                     help="training demos: expert (default: recorded by each task's expert) or FORMAT:PATH, a file "
-                          "imported into the demo store, e.g. robomimic:lift/ph/low_dim.hdf5 (one task; the first "
-                          "n_demos of the preset)")
+                     help="training demos: expert (default: recorded by each task's expert); expert+dagger:R, those "
+                          "and R DAgger rounds (the policy rolled out on the training seeds, the expert labelling "
+                          "what it visits; dual-arm suites); or FORMAT:PATH, a file imported into the demo store, "
+                          "e.g. robomimic:lift/ph/low_dim.hdf5 (one task; the first n_demos of the preset)")
     run.add_argument("--no-end-on-success", action="store_true", help="run episodes to the step limit")
     run.add_argument("--until-decided", action="store_true",
                      help="two encoders: evaluate both in looks of 5 more episodes per cell and stop at the first look "

@@ -180,3 +180,19 @@ def test_noisy_demos_run_perturbed_actions_and_keep_the_experts_labels(store):
     perturbed, _ = store.record(ENV, [0], cameras=("corner2",), image_size=40, progress=False, action_noise=0.2)
     assert "action_noise" not in plain.meta and perturbed.meta["action_noise"] == 0.2  # plain keys unchanged
     assert perturbed.directory != plain.directory and perturbed.fingerprint != plain.fingerprint
+
+
+def test_demos_that_do_not_start_where_the_env_resets_are_refused(tmp_path):
+    """An entry recorded by other code (a changed state without a version bump) is named, not trained on."""
+    from h2r_eval.data import DemoFileError
+
+    store = DemoStore(tmp_path)
+    demos, _ = store.record(ENV, [0, 1], cameras=("corner2",), image_size=40, progress=False)
+    again, steps = store.record(ENV, [0, 1], cameras=("corner2",), image_size=40, progress=False)
+    assert steps == 0 and again.fingerprint == demos.fingerprint  # the check passes on honest demos
+    ep = demos.episode(0)
+    ep.state = ep.state.copy()
+    ep.state[0, 2] += 0.01  # as if the state had been computed otherwise when it was recorded
+    demos.write(0, ep)
+    with pytest.raises(DemoFileError, match=r"first state of seed 0 is not what .* resets to now \(by up to 0\.01 in dims \[2\]\)"):
+        store.record(ENV, [0, 1], cameras=("corner2",), image_size=40, progress=False)
