@@ -41,8 +41,14 @@ def tagged(tag: str) -> list[int]:
 def start(args: list[str], tag: str, home: Path) -> subprocess.Popen:
     env = {**os.environ, TAG: tag, "H2R_HOME": str(home), "MUJOCO_GL": "egl", "OMP_NUM_THREADS": "1"}
     env.pop("H2R_WORKERS", None)
-    return subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+    # the child handles Ctrl-C as a shell's foreground job does whatever this process's SIGINT is now: an
+    # ignored SIGINT is inherited (and Python keeps it), a handled one is default after exec
+    handler = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        return subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                start_new_session=True)
+    finally:
+        signal.signal(signal.SIGINT, handler)
 
 
 def wait_for(condition, timeout: float, step: float = 0.2) -> bool:
