@@ -7,9 +7,14 @@ Replicas, not the real set-ups (see :mod:`h2r_envs.ur5gripper.tasks`).
   suite (:mod:`h2r_envs.ur5leap`) is this env with the hand's 16 joint targets instead (22-D).
 * Observation: ``pixels[<camera>]`` for ``front`` (the third-person view, the default) and ``wrist``
   (robosuite's eye-in-hand camera), 128x128 by default, and ``agent_pos``: end-effector position (3),
-  quaternion (4, xyzw), the Robotiq's six joint positions. ``obs_mode="state"``: every cube's position
-  and quaternion, every fixture's position and yaw (sin, cos), the lid's hinge angle (CloseBox), then
-  robosuite's proprio-state.
+  quaternion (4, xyzw), the Robotiq's six joint positions. ``obs_mode="state"``: a task-frame vector
+  (:meth:`UR5GripperEnv.state_layout` names its pieces): per movable object its position, its yaw as
+  ``(sin, cos)`` of its symmetry order times the yaw (``Cube.yaw_order``: a cube 4, the chicken 1; the
+  cup, symmetric about its axis, none) and its tilt (the x, y of its up axis); per fixture its position
+  and, for the box, its yaw (the bowl is round); the lid's hinge angle (CloseBox, OpenBox); the
+  end-effector's position and rotation as the first two columns of its matrix (no quaternion sign
+  flips), the gripper's or hand's joint positions; the offset from the end-effector to every object
+  and fixture. No velocities.
 * Frames come from our :class:`~h2r_envs.rendering.MujocoCameras` (fast settings, collision geoms
   hidden), not robosuite's camera observations.
 * ``reset(seed=s)`` fixes the episode: every object's position (uniform in its task region) and yaw
@@ -29,6 +34,7 @@ from gymnasium import spaces
 
 from h2r_envs.core import H2REnv
 from h2r_envs.lighting import SceneLighting
+from h2r_envs.osc import yaw
 from h2r_envs.rendering import MujocoCameras
 from h2r_envs.robomimic.robosuite_setup import (
     COLLISION_GROUPS,
@@ -50,6 +56,14 @@ def agent_pos_low(n_gripper_joints: int) -> np.ndarray:
     return np.array([-3.0] * 3 + [-1.0] * 4 + [-3.2] * n_gripper_joints, np.float32)
 
 
+#: How many headings of each fixture look the same (0: any, its yaw is left out of the state).
+FIXTURE_YAW_ORDER = {"bowl": 0, "box": 1}
+
+
+def _heading(angle: float) -> np.ndarray:
+    return np.array([np.sin(angle), np.cos(angle)])
+
+
 def _uniform(rng, region) -> np.ndarray:
     x_lo, x_hi, y_lo, y_hi = region
     return np.array([rng.uniform(x_lo, x_hi), rng.uniform(y_lo, y_hi)])
@@ -68,6 +82,7 @@ class UR5GripperEnv(RobosuiteAccess, H2REnv):
     #: (``None``: the UR5e's default, the Robotiq 2F-85).
     suite = "ur5gripper"
     gripper_type: str | None = None
+    state_version = "2"  # 1: cubes' quaternions, fixtures' yaw, the hinge's velocity and robosuite's proprio-state
 
     def __init__(self, task: str, *, image_size: int = 128, **options):
         spec = task_spec(self.suite, task)
@@ -155,15 +170,45 @@ class UR5GripperEnv(RobosuiteAccess, H2REnv):
         return mujoco_warnings(self._data)
 
     def _state_vector(self) -> np.ndarray:
-        rs, t, d = self._rs, self._task, self._data
-        parts = [np.concatenate([rs.cube_pos(c.name), d.xquat[rs.cube_body[c.name]]]) for c in t.cubes]
-        for name in t.fixtures:
-            pos, rot = rs.fixture_pose(name)
-            yaw = np.arctan2(rot[1, 0], rot[0, 0])
-            parts.append(np.concatenate([pos, [np.sin(yaw), np.cos(yaw)]]))
+        rs, t = self._rs, self._task
+        out: list[np.ndarray] = []
+        for c in t.cubes:
+            rot = rs.cube_rot(c.name)
+            out.append(rs.cube_pos(c.name))
+            if c.yaw_order:
+                out.append(_heading(c.yaw_order * yaw(rot)))
+            out.append(rot[:2, 2])
+        fixtures = {name: rs.fixture_pose(name) for name in t.fixtures}
+        for name, (pos, rot) in fixtures.items():
+            out.append(pos)
+            if FIXTURE_YAW_ORDER[name]:
+                out.append(_heading(FIXTURE_YAW_ORDER[name] * yaw(rot)))
         if "box" in t.fixtures:
-            parts.append([rs.hinge_angle(), float(d.qvel[rs.hinge_qvel])])
-        return np.concatenate([*parts, self._obs["robot0_proprio-state"]]).astype(np.float32)
+            out.append(np.array([rs.hinge_angle()]))
+        eef, rot = self.eef_pose()
+        out += [eef, rot[:, 0], rot[:, 1], np.asarray(self._obs["robot0_gripper_qpos"])]
+        out += [rs.cube_pos(c.name) - eef for c in t.cubes]
+        out += [pos - eef for pos, _ in fixtures.values()]
+        return np.concatenate(out).astype(np.float32)
+
+    def state_layout(self) -> list[tuple[str, int]]:
+        """``(name, size)`` of every piece of the state vector, in order."""
+        t = self._task
+        out: list[tuple[str, int]] = []
+        for c in t.cubes:
+            out.append((f"{c.name}.pos", 3))
+            if c.yaw_order:
+                out.append((f"{c.name}.yaw{c.yaw_order}", 2))
+            out.append((f"{c.name}.tilt", 2))
+        for name in t.fixtures:
+            out.append((f"{name}.pos", 3))
+            if FIXTURE_YAW_ORDER[name]:
+                out.append((f"{name}.yaw{FIXTURE_YAW_ORDER[name]}", 2))
+        if "box" in t.fixtures:
+            out.append(("box.hinge", 1))
+        out += [("eef_pos", 3), ("eef_rot6", 6), ("gripper_qpos", len(self._obs["robot0_gripper_qpos"]))]
+        out += [(f"to_{name}", 3) for name in (*(c.name for c in t.cubes), *t.fixtures)]
+        return out
 
     def privileged_state(self) -> np.ndarray:
         return self._state_vector()

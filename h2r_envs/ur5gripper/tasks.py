@@ -58,6 +58,9 @@ class Cube:
     """Starts on its side: turned 90 degrees about the horizontal x axis before its yaw."""
     rest_upright: float | None = None
     """Height (m) of its origin above the table when it stands upright (for one that starts lying)."""
+    yaw_order: int = 4
+    """How many headings about its vertical axis look the same: its yaw enters the state as ``(sin, cos)``
+    of this times the yaw (a cube 4; 0: it has none to show, its tilt carries its axis)."""
 
 
 @dataclass(frozen=True)

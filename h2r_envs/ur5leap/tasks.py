@@ -59,14 +59,14 @@ def _declare(task: str, instruction: str, sim: TabletopTask, subgoals: tuple[str
 
 
 GRASP_CHICKEN = _declare("GraspChicken", "put the toy chicken into the bowl", TabletopTask(
-    cubes=(Cube("chicken", 0.001, (0.96, 0.82, 0.18), (-0.12, 0.02, -0.22, -0.08), asset="ur5leap/chicken.xml"),),
+    cubes=(Cube("chicken", 0.001, (0.96, 0.82, 0.18), (-0.12, 0.02, -0.22, -0.08), asset="ur5leap/chicken.xml", yaw_order=1),),
     fixtures={"bowl": (-0.10, 0.02, 0.10, 0.20)}, target="chicken", yaw_range=math.pi / 6,
     subgoals=lambda r, t: {"picked_up": picked_up(r, t), "placed_in_bowl": in_bowl(r, t.target)},
     success=lambda r, t: in_bowl(r, t.target), hand_grasp=True),
     ("picked_up", "placed_in_bowl"), 250)
 STAND_CUP = _declare("StandCup", "stand the fallen cup upright", TabletopTask(
     cubes=(Cube("cup", 0.038, (0.2, 0.55, 0.85), (-0.10, 0.04, -0.12, 0.12), asset="ur5leap/cup.xml", lying=True,
-                rest_upright=0.046),),
+                rest_upright=0.046, yaw_order=0),),
     fixtures={}, target="cup", yaw_range=math.pi / 6,
     subgoals=lambda r, t: {"picked_up": picked_up(r, t), "upright": _upright(r, t)}, success=_upright,
     hand_grasp=True),

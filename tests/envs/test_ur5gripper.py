@@ -57,6 +57,50 @@ def test_objects_start_inside_their_regions_and_move_with_the_seed(env_id):
     env.close()
 
 
+@pytest.mark.parametrize("env_id", ["h2r/UR5Gripper-CloseBox-v0", "h2r/UR5Leap-GraspChicken-v0"])
+def test_the_state_is_the_task_frame_named_piece_by_piece(env_id):
+    env = gym.make(env_id, obs_mode="state")
+    obs, _ = env.reset(seed=2)
+    u = env.unwrapped
+    rs, task = u.robosuite_env, u.task_spec.params
+    state, layout = u.privileged_state(), u.state_layout()
+    assert sum(n for _, n in layout) == len(state) == env.observation_space.shape[0]
+    np.testing.assert_array_equal(obs, state)
+    at, pieces = 0, {}
+    for name, n in layout:
+        pieces[name] = state[at:at + n]
+        at += n
+    eef, rot = u.eef_pose()
+    np.testing.assert_allclose(pieces["eef_pos"], eef, atol=1e-6)
+    np.testing.assert_allclose(pieces["eef_rot6"], np.concatenate([rot[:, 0], rot[:, 1]]), atol=1e-6)
+    for c in task.cubes:
+        np.testing.assert_allclose(pieces[f"to_{c.name}"], rs.cube_pos(c.name) - eef, atol=1e-6)
+    for name in task.fixtures:
+        np.testing.assert_allclose(pieces[f"to_{name}"], rs.fixture_pose(name)[0] - eef, atol=1e-6)
+    assert not any("vel" in name or "quat" in name for name, _ in layout)
+    env.close()
+
+
+def test_a_cube_turned_by_a_quarter_turn_has_the_same_state():
+    env = gym.make("h2r/UR5Gripper-PickCube-v0", obs_mode="state")
+    env.reset(seed=1)
+    u = env.unwrapped
+    rs = u.robosuite_env
+    before = u.privileged_state()
+    joint = rs.cubes["cube"].joints[0]
+    qpos = np.array(rs.sim.data.get_joint_qpos(joint))
+    w, x, y, z = qpos[3:]
+    c = s = np.sqrt(0.5)  # quaternion of +90 degrees about the world's z, applied on the left
+    qpos[3:] = [c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w]
+    rs.sim.data.set_joint_qpos(joint, qpos)
+    rs.sim.forward()
+    after = u.privileged_state()
+    yaw = dict(u.state_layout())
+    assert yaw["cube.yaw4"] == 2
+    np.testing.assert_allclose(after, before, atol=1e-5)
+    env.close()
+
+
 def _put(env, name: str, centre) -> None:
     rs = env.unwrapped.robosuite_env
     rs.sim.data.set_joint_qpos(rs.cubes[name].joints[0], np.concatenate([centre, [1.0, 0.0, 0.0, 0.0]]))
