@@ -13,11 +13,12 @@ class H2RError(Exception):
 class UnknownNameError(H2RError):
     """A name (env id, encoder, policy, suite, preset, ...) that is not registered."""
 
-    def __init__(self, kind: str, name: str, choices: Iterable[str]):
+    def __init__(self, kind: str, name: object, choices: Iterable[str]):
         self.kind, self.name, self.choices = kind, name, sorted(choices)
-        close = difflib.get_close_matches(name, self.choices, n=1, cutoff=0.4)
+        close = difflib.get_close_matches(name, self.choices, n=1, cutoff=0.4) if isinstance(name, str) else []
         hint = f"; did you mean '{close[0]}'?" if close else ""
-        super().__init__(f"unknown {kind} '{name}'{hint} (valid: {', '.join(self.choices)})")
+        shown = f"'{name}'" if isinstance(name, str) else f"{name!r} (not a name)"
+        super().__init__(f"unknown {kind} {shown}{hint} (valid: {', '.join(self.choices)})")
 
 
 class InvalidActionError(H2RError, ValueError):

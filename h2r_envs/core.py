@@ -39,8 +39,9 @@ OBS_MODES = ("pixels", "state")
 
 
 def check_choice(kind: str, value: str, choices: Sequence[str]) -> str:
-    """Return ``value`` if it is one of ``choices``, else raise :class:`UnknownNameError`."""
-    if value not in choices:
+    """Return ``value`` if it is one of ``choices``, else raise :class:`UnknownNameError` (also for a
+    value that is not a string, e.g. ``None``)."""
+    if not isinstance(value, str) or value not in choices:
         raise UnknownNameError(kind, value, choices)
     return value
 
@@ -235,7 +236,10 @@ class H2REnv(gym.Env):
         return self._observation(), self.evaluate_state()
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float32)
+        a = np.asarray(action)
+        if a.dtype.kind not in "fiub":
+            raise InvalidActionError(f"action must be real numbers, got dtype {a.dtype}")
+        a = a.astype(np.float32, copy=False)
         if a.shape != self._action_shape:
             raise InvalidActionError(f"action must have shape {self._action_shape}, got {a.shape}")
         values = a.tolist()  # math.isfinite on a short list is ~4x cheaper than np.isfinite(a).all()

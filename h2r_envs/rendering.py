@@ -14,7 +14,9 @@ Gymnasium's spaces-reading env in the parent never touches GL.
 
 from __future__ import annotations
 
+import atexit
 import os
+import weakref
 from collections.abc import Iterable
 from typing import Any
 
@@ -46,6 +48,26 @@ def _check_can_draw() -> None:
             f"process {os.getpid()} was forked after its parent drew with EGL, which cannot cross a fork; "
             "start workers with the 'spawn' method (gymnasium.make_vec(..., vector_kwargs={'context': 'spawn'}), "
             "multiprocessing.get_context('spawn')) or do not render in the parent before forking")
+
+
+#: Every live MujocoCameras, and the process whose exit hook closes them.
+_live: weakref.WeakSet[MujocoCameras] = weakref.WeakSet()
+_hooked_pid: int | None = None
+
+
+def _close_all() -> None:
+    for cameras in list(_live):
+        cameras.close()
+
+
+def _hook_exit() -> None:
+    """Close unclosed renderers at exit, before EGL is terminated: mujoco registers its
+    ``eglTerminate`` when the first context is made, and exit hooks run last-registered first, so this
+    one is registered right after. Without it an env nobody closed prints EGL errors at exit."""
+    global _hooked_pid
+    if _hooked_pid != os.getpid():
+        atexit.register(_close_all)
+        _hooked_pid = os.getpid()
 
 
 class MujocoCameras:
@@ -89,6 +111,8 @@ class MujocoCameras:
             _check_can_draw()
             self._renderer = mujoco.Renderer(self._model, self._size, self._size)
             self._pid = _drew_in_pid = os.getpid()
+            _live.add(self)
+            _hook_exit()
             self.refresh()
         return self._renderer
 
@@ -124,3 +148,4 @@ class MujocoCameras:
         if self._renderer is not None and self._pid == os.getpid():
             self._renderer.close()
         self._renderer = None
+        _live.discard(self)

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -71,6 +75,18 @@ def test_action_errors(env):
         env.step(np.array([np.inf, 0, 0, 0], np.float32))
     with pytest.raises(InvalidActionError, match="shape"):
         env.step(np.zeros(3, np.float32))
+    with pytest.raises(InvalidActionError, match="real numbers"):
+        env.step(np.zeros(4, complex))
+
+
+def test_an_env_nobody_closed_exits_quietly():
+    # The README's snippet (make, reset, no close) printed two EGLError tracebacks at exit.
+    code = ("import gymnasium as gym, h2r_envs; e = gym.make('h2r/CortexBench-Assembly-v0', image_size=32); "
+            "e.reset(seed=0); print('ok')")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env={**os.environ, "MUJOCO_GL": "egl"})
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
+    assert "Traceback" not in out.stderr and "Exception ignored" not in out.stderr, out.stderr[-2000:]
 
 
 def test_option_errors_name_the_valid_choices():
@@ -78,6 +94,8 @@ def test_option_errors_name_the_valid_choices():
         gym.make(ASSEMBLY, cameras=("corner22",))
     with pytest.raises(UnknownNameError, match="disturbed"):
         gym.make(ASSEMBLY, lighting="dark")
+    with pytest.raises(UnknownNameError, match="None .not a name.*disturbed"):
+        gym.make(ASSEMBLY, lighting=None)
     with pytest.raises(UnknownNameError, match="state"):
         gym.make(ASSEMBLY, obs_mode="rgb")
     with pytest.raises(ConfigError):
