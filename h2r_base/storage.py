@@ -24,6 +24,21 @@ def h2r_home() -> Path:
     return Path(os.environ.get("H2R_HOME") or Path.home() / ".cache" / "h2r")
 
 
+def check_folder(path: Path, what: str) -> None:
+    """Raise :class:`ConfigError` unless ``path`` is a folder this process can write, or one it can make
+    (its nearest existing ancestor is a writable folder). Checked before any work starts, so a run
+    does not fail after training on a results folder that names a file."""
+    from h2r_base.errors import ConfigError
+
+    probe = Path(path).absolute()
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise ConfigError(f"{what} {path} cannot be a folder: {probe} is a file")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise ConfigError(f"{what} {path} is not writable here ({probe} is read-only); name another folder")
+
+
 def atomic_write(path: Path, write) -> None:
     """Call ``write(file)`` on a temp file beside ``path``, then rename it over ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)

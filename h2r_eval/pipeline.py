@@ -8,8 +8,10 @@ the policy, evaluates it on the shared evaluation seeds and saves the cell.
 
 from __future__ import annotations
 
+import errno
 import os
 import shutil
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from h2r_base.errors import ConfigError
-from h2r_base.storage import h2r_home
+from h2r_base.storage import DiskFullError, check_folder, h2r_home
 from h2r_envs.core import check_choice, check_env_options, env_option_defaults
 from h2r_envs.lighting import LIGHTING_MODES
 from h2r_envs.specs import TaskSpec, suite_specs
@@ -132,6 +134,10 @@ class RunRequest:
         seeds = self.seeds()
         if not seeds or any(s < 0 for s in seeds):
             raise ConfigError(f"training seeds must be non-negative integers, got {list(seeds)}")
+        check_folder(h2r_home(), "$H2R_HOME")
+        check_folder(self.results_dir, "--results")
+        if self.save_policies is not None:
+            check_folder(self.save_policies, "--save-policies")
         if self.source is None:  # an imported file is hashed once, by the first validate
             self.source = describe_source(self)
 
@@ -356,14 +362,13 @@ class Run:
         env_id = plan.spec.env_id
         cell, policy_dir = self.record.cell(env_id, seed), self.policy_dir(plan, seed)
         t0 = time.perf_counter()
-        if cell is not None and (policy_dir / CARD_FILE).is_file():
-            actor = load_actor(policy_dir, self.encoder)
-        else:
+        actor = self.kept_policy(policy_dir) if cell is not None else None
+        if actor is None:
             rounds = dagger_rounds(self.request.demos)
             # the same policy as before a kill
             actor, checkpoints = (dagger.train(self, plan, demos, good, episodes, seed, rounds) if rounds
                                   else self.train(plan, episodes, seed))
-            actor.save(policy_dir)
+            keep_policy(actor, policy_dir)
             cell = {"partial": True, "episodes": (cell or {}).get("episodes", []), "demos_used": len(good),
                     "final_train_loss": actor.losses[-1] if actor.losses else None,
                     "gradient_steps": actor.gradient_steps, "checkpoints": checkpoints,
@@ -393,6 +398,19 @@ class Run:
         self.record.save()
         self.drop_policy(plan, seed)
 
+    def kept_policy(self, policy_dir: Path) -> Actor | None:
+        """The policy a partial cell kept, or ``None`` (none kept, or a damaged one: removed, so the cell
+        trains it again, with one line saying so)."""
+        if not (policy_dir / CARD_FILE).is_file():
+            return None
+        try:
+            return load_actor(policy_dir, self.encoder)
+        except Exception as err:  # a truncated weights file, a garbled card: whatever the loader raises
+            print(f"[h2r-eval] the kept policy {policy_dir} is damaged ({type(err).__name__}: {str(err)[:120]}); "
+                  "removed, training it again", file=sys.stderr, flush=True)
+            shutil.rmtree(policy_dir, ignore_errors=True)
+            return None
+
     def drop_policy(self, plan: TaskPlan, seed: int) -> None:
         """Remove a finished cell's kept policy (unless ``--save-policies`` asked to keep it)."""
         if self.request.save_policies is None:
@@ -400,6 +418,27 @@ class Run:
             shutil.rmtree(policy_dir, ignore_errors=True)
             if policy_dir.parent.is_dir() and not any(policy_dir.parent.iterdir()):
                 policy_dir.parent.rmdir()
+
+
+def keep_policy(actor: Actor, policy_dir: Path) -> None:
+    """Save ``actor`` to ``policy_dir`` whole or not at all: into a temp folder beside it, then renamed
+    (a kill or a full disk mid-save leaves no half-written policy for a rerun to load)."""
+    tmp = policy_dir.with_name(f".{policy_dir.name}.{os.getpid()}.tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        actor.save(tmp)
+        shutil.rmtree(policy_dir, ignore_errors=True)
+        os.replace(tmp, policy_dir)
+    except BaseException as err:
+        shutil.rmtree(tmp, ignore_errors=True)
+        text = str(err)
+        if (isinstance(err, OSError) and err.errno in (errno.ENOSPC, errno.EDQUOT)) or "code: 28" in text:
+            raise DiskFullError(f"no space left saving the trained policy to {policy_dir}; nothing was kept: free "
+                                "space, or point $H2R_HOME / --save-policies at another disk") from None
+        if isinstance(err, OSError):
+            raise ConfigError(f"cannot save the trained policy to {policy_dir} ({err.strerror or text}); "
+                              "$H2R_HOME / --save-policies must name a writable folder") from None
+        raise
 
 
 def _rate(episodes: list[dict]) -> float:
