@@ -375,6 +375,7 @@ class Run:
                     "machine": machine()}
             self.record.add_cell(env_id, seed, cell)
             self.record.save()
+        assert cell is not None  # a kept policy belongs to a recorded (partial) cell
         t1 = time.perf_counter()
         limit = self.request.eval_limit
         seeds = plan.eval_seeds if limit is None else plan.eval_seeds[:limit]
@@ -405,7 +406,7 @@ class Run:
             return None
         try:
             return load_actor(policy_dir, self.encoder)
-        except Exception as err:  # a truncated weights file, a garbled card: whatever the loader raises
+        except Exception as err:  # noqa: BLE001 -- a truncated weights file, a garbled card: whatever the loader raises
             print(f"[h2r-eval] the kept policy {policy_dir} is damaged ({type(err).__name__}: {str(err)[:120]}); "
                   "removed, training it again", file=sys.stderr, flush=True)
             shutil.rmtree(policy_dir, ignore_errors=True)
