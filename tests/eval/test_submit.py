@@ -44,6 +44,17 @@ def test_a_valid_file_is_added(result_file, tmp_path):
     (lambda d: d["results"]["h2r/CortexBench-Hammer-v0"]["0"].update(
         episodes=[{**e, "success": True} for e in d["results"]["h2r/CortexBench-Hammer-v0"]["0"]["episodes"] * 50]),
      "evaluation episodes repeat a seed"),
+    # impossible: what the schema cannot see
+    (lambda d: d["results"]["h2r/CortexBench-Hammer-v0"]["0"]["episodes"][0].update(seed=7),
+     "episodes/0/seed: 7 is not one of the task's evaluation seeds"),
+    (lambda d: d["results"]["h2r/CortexBench-Hammer-v0"].update({"5": d["results"]["h2r/CortexBench-Hammer-v0"]["0"]}),
+     "results/h2r/CortexBench-Hammer-v0/5: not one of the config's training seeds"),
+    (lambda d: d["results"].update({"h2r/CortexBench-Assembly-v0": d["results"]["h2r/CortexBench-Hammer-v0"]}),
+     "results/h2r/CortexBench-Assembly-v0: a task the config does not list"),
+    (lambda d: d["results"]["h2r/CortexBench-Hammer-v0"]["0"]["episodes"][0].update(length=10**12),
+     "more than the task allows"),
+    (lambda d: d["results"]["h2r/CortexBench-Hammer-v0"]["0"].update(success_rate=float("nan")),
+     "NaN is not a number JSON allows"),
 ])
 def test_a_bad_file_is_one_line_exit_2_and_nothing_written(result_file, tmp_path, damage, needle):
     data = json.loads(result_file.read_text())
@@ -52,6 +63,17 @@ def test_a_bad_file_is_one_line_exit_2_and_nothing_written(result_file, tmp_path
     bad.write_text(json.dumps(data))
     out = _submit(bad, tmp_path / "results")
     assert out.returncode == 2 and needle in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr
+    assert not (tmp_path / "results").exists()
+
+
+def test_a_file_over_the_size_cap_is_not_read(tmp_path, monkeypatch, capsys):
+    from h2r_eval import submit
+
+    monkeypatch.setattr(submit, "MAX_BYTES", 1000)
+    big = tmp_path / "big.json"
+    big.write_text(json.dumps({"x": "y" * 2000}))
+    with pytest.raises(submit.ConfigError, match="more than a result file can be .0 MiB.; nothing read"):
+        submit.submit(big, tmp_path / "results")
     assert not (tmp_path / "results").exists()
 
 
