@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import errno
+import fcntl
 import hashlib
 import json
 import os
 import shutil
+import sys
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +41,27 @@ def check_folder(path: Path, what: str) -> None:
         raise ConfigError(f"{what} {path} cannot be a folder: {probe} is a file")
     if not os.access(probe, os.W_OK | os.X_OK):
         raise ConfigError(f"{what} {path} is not writable here ({probe} is read-only); name another folder")
+
+
+@contextmanager
+def file_lock(path: Path, waiting: str) -> Iterator[None]:
+    """Hold an exclusive lock on ``path`` (made if needed) for the ``with`` block.
+
+    Two runs on one ``$H2R_HOME`` take it per demo entry and per cell, so the second waits for the
+    first (one line, ``waiting``, says so) and then reuses its work instead of doing it twice. The
+    operating system drops the lock when its holder dies, whatever the signal: no stale locks.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            print(f"[h2r-eval] waiting: {waiting} ({path})", file=sys.stderr, flush=True)
+            fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
 
 
 def atomic_write(path: Path, write) -> None:

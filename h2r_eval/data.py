@@ -27,7 +27,7 @@ import numpy as np
 
 from h2r_base.errors import H2RError
 from h2r_base.progress import progress_bar
-from h2r_base.storage import atomic_save_npz, atomic_write_json, config_hash, file_sha256, h2r_home
+from h2r_base.storage import atomic_save_npz, atomic_write_json, config_hash, file_lock, file_sha256, h2r_home
 from h2r_envs.experts import run_expert
 
 STORE_VERSION = 1
@@ -275,13 +275,20 @@ class DemoStore:
         Returns:
             The demo set and the number of expert steps actually simulated (0 when all were cached).
         """
-        import gymnasium as gym
-
         from h2r_envs import experts
 
         expert = experts.make(env_id)
-        demo_set = self.open(self.expert_meta(env_id, cameras=cameras, image_size=image_size, lighting=lighting,
-                                              env_options=env_options, action_noise=action_noise), list(seeds))
+        meta = self.expert_meta(env_id, cameras=cameras, image_size=image_size, lighting=lighting,
+                                env_options=env_options, action_noise=action_noise)
+        directory = self.directory(meta)
+        with file_lock(directory.with_name(f".{directory.name}.lock"), "another process is recording these demos"):
+            return self._record(env_id, expert, self.open(meta, list(seeds)), seeds, env_options, cameras, image_size,
+                                lighting, max_episode_steps, progress, workers, action_noise)
+
+    def _record(self, env_id, expert, demo_set, seeds, env_options, cameras, image_size, lighting, max_episode_steps,
+                progress, workers, action_noise) -> tuple[DemoSet, int]:
+        import gymnasium as gym
+
         missing = demo_set.missing(seeds)
         expert_steps = 0
         kwargs = {**(env_options or {}), "cameras": tuple(cameras), "image_size": image_size, "lighting": lighting}

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from h2r_base.errors import ConfigError
-from h2r_base.storage import DiskFullError, check_folder, h2r_home
+from h2r_base.storage import DiskFullError, check_folder, file_lock, h2r_home
 from h2r_envs.core import check_choice, check_env_options, env_option_defaults
 from h2r_envs.lighting import LIGHTING_MODES
 from h2r_envs.specs import TaskSpec, suite_specs
@@ -359,8 +359,17 @@ class Run:
         A partial cell (killed during its evaluation) keeps its finished episodes; its trained policy
         was saved before the evaluation started and is loaded instead of trained again.
         """
+        policy_dir = self.policy_dir(plan, seed)
+        lock = self.record.path.with_name(f".{self.record.id}.{plan.spec.task}-seed{seed}.lock")
+        with file_lock(lock, "another run is training this cell"):
+            self.record.refresh()  # a second run of this configuration may have finished the cell meanwhile
+            if not self.record.has(plan.spec.env_id, seed):
+                self._run_cell(plan, episodes, demos, good, seed, policy_dir)
+
+    def _run_cell(self, plan: TaskPlan, episodes: list[dict], demos: DemoSet, good: list[int], seed: int,
+                  policy_dir: Path) -> None:
         env_id = plan.spec.env_id
-        cell, policy_dir = self.record.cell(env_id, seed), self.policy_dir(plan, seed)
+        cell = self.record.cell(env_id, seed)
         t0 = time.perf_counter()
         actor = self.kept_policy(policy_dir) if cell is not None else None
         if actor is None:

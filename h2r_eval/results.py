@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from h2r_base.errors import ConfigError
-from h2r_base.storage import atomic_write_json, config_hash
+from h2r_base.storage import atomic_write_json, config_hash, file_lock
 
 #: 2: per-task ``cameras``, ``preset_settings``, ``policy_settings``, ``eval_seeds`` and ``demo_seeds``
 #: in the configuration, per-task asset hashes in the fingerprints.
@@ -187,9 +187,35 @@ class RunRecord:
         res = self.data.setdefault("resources", {})
         res["peak_rss_mib"] = round(max(res.get("peak_rss_mib", 0.0), peak), 1)
 
+    def _lock(self):
+        return file_lock(self.path.with_name(f".{self.path.stem}.lock"), "another process is saving this result file")
+
+    def refresh(self) -> None:
+        """Take in the cells another process (a second run of the same configuration) saved since."""
+        with self._lock():
+            self._merge_disk()
+
+    def _merge_disk(self) -> None:
+        try:
+            disk = json.loads(self.path.read_text())["results"]
+        except (OSError, ValueError, KeyError, TypeError):
+            return  # none yet, or not readable: ours stands
+        if not isinstance(disk, dict):
+            return
+        for env_id, cells in disk.items():
+            ours = self.data["results"].setdefault(env_id, {})
+            for seed, theirs in (cells.items() if isinstance(cells, dict) else ()):
+                mine = ours.get(seed)
+                if mine is None or (mine.get("partial") and (not theirs.get("partial")
+                                                            or len(theirs.get("episodes", [])) > len(mine["episodes"]))):
+                    ours[seed] = theirs
+
     def save(self) -> None:
-        self.data["updated"] = now()
-        atomic_write_json(self.path, self.data)
+        """Write the file atomically, keeping the cells another process saved meanwhile (under a lock)."""
+        with self._lock():
+            self._merge_disk()
+            self.data["updated"] = now()
+            atomic_write_json(self.path, self.data)
 
 
 SCHEMA_PATH = Path(__file__).with_name("schemas") / "result.schema.json"
