@@ -110,6 +110,13 @@ class Episode:
             )
 
 
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
 def _read_index(path: Path) -> dict[str, dict[str, Any]] | None:
     """An entry's ``index.json`` (``{}`` if there is none); ``None`` if it is not a readable index."""
     if not path.exists():
@@ -140,7 +147,8 @@ class DemoSet:
         An index that is not readable (cut short, not a mapping of seeds) is dropped: the episode files
         beside it are adopted again (:meth:`adopt_unindexed`) as recording asks for their seeds."""
         directory.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(directory / "meta.json", meta)
+        if _read_json(directory / "meta.json") != meta:  # a cached entry is only read
+            atomic_write_json(directory / "meta.json", meta)
         index = _read_index(directory / "index.json")
         return cls(meta["env_id"], directory, meta, list(seeds or []), {} if index is None else index)
 

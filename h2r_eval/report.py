@@ -210,12 +210,16 @@ def comparison_table(runs: list[dict[str, Any]]) -> str:
         return ""
     tasks = list(dict.fromkeys(t for r in runs for t in r["config"]["tasks"]))
     lines = ["| B − A | " + " | ".join(get_spec(t).task for t in tasks) + " | pooled |", "|" + "---|" * (len(tasks) + 2)]
-    tests = set()
+    from h2r_eval.tables.fingerprints import numerics_conflicts
+
+    tests, mixed = set(), []
     for i, b in enumerate(runs):
         for a in runs[i + 1:]:
             result = paired_comparison(a, b)
             tests |= {r.test for r in result.values() if r is not None}
-            lines.append(f"| {_row_name(b, runs)} − {_row_name(a, runs)} | "
+            numerics, _ = numerics_conflicts([a, b])
+            mixed += numerics
+            lines.append(f"| {_row_name(b, runs)} − {_row_name(a, runs)}{f' {MARK}' if numerics else ''} | "
                          + " | ".join(paired_text(result.get(t)) for t in tasks)
                          + f" | {paired_text(result.get('pooled'))} |")
             lines.append(f"| MDE (α {MDE_ALPHA}, power {MDE_POWER}) | "
@@ -225,9 +229,11 @@ def comparison_table(runs: list[dict[str, Any]]) -> str:
            if "exact McNemar" in tests else "")
     if "paired sign-flip permutation" in tests:
         how += ("; " if how else "") + "the task's score, paired sign-flip permutation p"
+    foot = [f"{MARK} {line}: the pair shares its evaluation seeds, but its policies are two draws of the training "
+            "noise, not one (see docs/reproducibility.md)" for line in dict.fromkeys(mixed)]
     return "\n".join([*lines, "", (f"Paired on shared (training seed, evaluation seed) episodes: {how}. "
                       "p < 0.01 pooled is what the validity protocol asks of a benchmark that tells two encoders apart. "
-                      f"{MDE_NOTE}.")])
+                      f"{MDE_NOTE}."), *foot])
 
 
 def _row_name(run: dict[str, Any], runs: list[dict[str, Any]]) -> str:

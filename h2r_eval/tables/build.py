@@ -17,7 +17,7 @@ from h2r_base.errors import ConfigError
 from h2r_envs.core import check_choice
 from h2r_envs.specs import EpisodeMetric, get_spec
 from h2r_eval.results import RESULTS_DIR, finished_cells
-from h2r_eval.tables.fingerprints import fingerprint_conflicts
+from h2r_eval.tables.fingerprints import fingerprint_conflicts, numerics_conflicts
 from h2r_eval.tables.paper import block_names, block_rows, paper_rows
 from h2r_eval.tables.spec import TableSpec
 
@@ -76,6 +76,8 @@ class TableBuild:
     runs: dict[str, dict[str, Any]]
     conflicts: list[str]
     eval_every: int | None = None
+    numerics: list[str] = field(default_factory=list)
+    """Cells from different CPU classes or numerics settings (marked, never refused)."""
 
     def cell(self, row: Row, column: Column) -> Cell:
         return self.cells[(row.label, row.block, column.env_id)]
@@ -232,7 +234,8 @@ def build_table(spec: TableSpec, *, preset: str | None = None, rows: list[str] |
         raise ConfigError(f"table {spec.table} would mix runs with different fingerprints ({conflicts[0]}"
                           f"{f'; and {len(conflicts) - 1} more' if len(conflicts) > 1 else ''}); rerun them with "
                           "one stack, or pass --allow-mismatch to show them marked")
+    numerics, numerics_marked = numerics_conflicts(list(runs.values()))
     for c in cells.values():
-        c.marked = c.run_id in marked
+        c.marked = c.run_id in marked or c.run_id in numerics_marked
     return TableBuild(spec, preset_obj.name, select, plan, columns, cells, runs, conflicts,
-                      eval_every if select == "max" else None)
+                      eval_every if select == "max" else None, numerics)

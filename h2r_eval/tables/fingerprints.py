@@ -35,3 +35,38 @@ def fingerprint_conflicts(runs: list[dict[str, Any]]) -> tuple[list[str], set[st
             conflicts.append(f"{what}{' of ' + which if which else ''} differs between {', '.join(ids)}")
             marked |= set(ids)
     return conflicts, marked
+
+
+#: What of a cell's ``machine`` record decides its floating-point results (see docs/reproducibility.md).
+NUMERICS_FIELDS = ("cpu_model", "torch_cpu_capability", "torch_threads", "torch_deterministic_algorithms", "cuda")
+
+
+def numerics_class(machine: dict[str, Any]) -> str:
+    """One line naming a machine's numerics: CPU, torch's kernel set, threads, deterministic flag, CUDA."""
+    m = {k: machine.get(k) for k in NUMERICS_FIELDS}
+    return (f"{m['cpu_model'] or '?'} {m['torch_cpu_capability'] or '?'}, {m['torch_threads']} threads"
+            + ("" if m["torch_deterministic_algorithms"] else ", nondeterministic") + (", CUDA" if m["cuda"] else ""))
+
+
+def run_numerics(run: dict[str, Any]) -> set[str]:
+    """The numerics classes its cells were trained and evaluated on (:func:`numerics_class`)."""
+    out = set()
+    for cells in run.get("results", {}).values():
+        for cell in cells.values():
+            out |= {numerics_class(cell[k]) for k in ("machine", "eval_machine") if isinstance(cell.get(k), dict)}
+    return out
+
+
+def numerics_conflicts(runs: list[dict[str, Any]]) -> tuple[list[str], set[str]]:
+    """Runs whose cells come from different CPU classes or numerics settings: marked, never refused.
+
+    The same cell trained on two such machines is two draws of the training noise, so a paired test
+    between them still pairs the evaluation seeds but no longer holds the rest fixed."""
+    by_class: dict[str, list[str]] = {}
+    for run in runs:
+        for c in run_numerics(run):
+            by_class.setdefault(c, []).append(run["run_id"])
+    if len(by_class) < 2:
+        return [], set()
+    line = "; ".join(f"{c}: {', '.join(sorted(ids))}" for c, ids in sorted(by_class.items()))
+    return [f"cells from different CPU classes or numerics ({line})"], {i for ids in by_class.values() for i in ids}

@@ -176,6 +176,9 @@ def footer(view: TableView) -> list[str]:
         lines.append(f"needs (not registered yet; they run once the envs exist): {', '.join(needs)}")
     if build.conflicts:
         lines.append(f"{MARK} mixed fingerprints (--allow-mismatch): " + "; ".join(build.conflicts))
+    if build.numerics:
+        lines.append(f"{MARK} {'; '.join(build.numerics)}: a paired p between them pairs the evaluation seeds, but "
+                     "their policies are two draws of the training noise (see docs/reproducibility.md)")
     return lines
 
 

@@ -96,6 +96,25 @@ def test_no_run_shows_what_results_hold_and_refuses_mixed_fingerprints(il_res, t
     assert any(c.marked for c in marked.cells.values()) and "‡" in render(marked, "text")
 
 
+def test_cells_from_another_cpu_class_are_marked_not_refused(il_res, tmp_path):
+    _, results = il_res
+    other = tmp_path / "other-cpu"
+    (other / "runs").mkdir(parents=True)
+    for i, p in enumerate(sorted((results / "runs").glob("*.json"))):
+        data = json.loads(p.read_text())
+        if i == 0:
+            for cells in data["results"].values():
+                for cell in cells.values():
+                    cell["machine"].update(cpu_model="Intel(R) Xeon(R)", torch_cpu_capability="AVX512")
+        (other / "runs" / p.name).write_text(json.dumps(data))
+    build = build_table(get_table_spec("il_res"), preset="smoke", rows=["MAE (SSv2)", "MAE (H2R)"],
+                        groups=["CortexBench"], stand_ins={"MAE (SSv2)": "random-vit-tiny", "MAE (H2R)": "oracle-state"},
+                        results_dir=other, run_missing=False, progress=False)
+    text = render(build, "text")
+    assert any(c.marked for c in build.cells.values()) and build.conflicts == []
+    assert "‡ cells from different CPU classes or numerics (" in text and "Intel(R) Xeon(R) AVX512" in text
+
+
 @pytest.mark.parametrize("table", ["sub_goal", "real_world", "uva_backbone", "ablation"])
 def test_tables_print_the_paper_beside_what_results_hold(table, tmp_path, capsys):
     assert main(["table", table, "--preset", "smoke", "--stand-in", "random-vit-tiny", "--results", str(tmp_path),

@@ -1,0 +1,55 @@
+"""Cells from different CPU classes or numerics settings are marked in the run summary and in tables.
+
+Built from the result files ``make demo`` wrote on an AMD EPYC (``data/make-demo-amd-epyc``) and a copy
+of one as if trained on an AVX-512 Xeon: the same cell on two such CPUs is two draws of the training
+noise (docs/reproducibility.md), so a paired test between them no longer holds everything but the
+encoder fixed.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+
+from h2r_eval.report import comparison_table
+from h2r_eval.tables.fingerprints import numerics_class, numerics_conflicts, run_numerics
+
+DATA = Path(__file__).parent / "data" / "make-demo-amd-epyc"
+XEON = {"cpu_model": "Intel(R) Xeon(R)", "torch_cpu_capability": "AVX512"}
+
+
+def _load(name):
+    return json.loads(next(DATA.glob(f"{name}-*.json")).read_text())
+
+
+def _on_xeon(run):
+    run = copy.deepcopy(run)
+    for cells in run["results"].values():
+        for cell in cells.values():
+            cell["machine"].update(XEON)
+    return run
+
+
+def test_the_fixture_records_its_numerics_class():
+    assert run_numerics(_load("random-vit-tiny")) == {"AMD EPYC AVX2, 2 threads"}
+    assert numerics_class({**_load("random-vit-tiny")["results"]["h2r/CortexBench-Hammer-v0"]["0"]["machine"],
+                           "torch_deterministic_algorithms": False, "cuda": True}) == \
+        "AMD EPYC AVX2, 2 threads, nondeterministic, CUDA"
+
+
+def test_one_cpu_class_is_not_marked():
+    assert numerics_conflicts([_load("random-vit-tiny"), _load("sim-mae-tiny")]) == ([], set())
+    text = comparison_table([_load("sim-mae-tiny"), _load("random-vit-tiny")])
+    assert "‡" not in text and "(p " in text
+
+
+def test_the_fixture_beside_a_cell_of_another_cpu_class_is_marked():
+    amd, xeon = _load("random-vit-tiny"), _on_xeon(_load("sim-mae-tiny"))
+    [line], marked = numerics_conflicts([amd, xeon])
+    assert marked == {amd["run_id"], xeon["run_id"]}
+    assert "AMD EPYC AVX2, 2 threads: " + amd["run_id"] in line and "Intel(R) Xeon(R) AVX512" in line
+    text = comparison_table([xeon, amd])
+    row = next(r for r in text.splitlines() if r.startswith("| sim-mae-tiny − random-vit-tiny"))
+    assert "‡" in row and "(p " in row, "still compared, and marked"
+    assert "‡ cells from different CPU classes or numerics" in text and "two draws of the training noise" in text
