@@ -87,11 +87,8 @@ def measure_robomimic(env_id: str, frames: int, repeats: int) -> dict:
     import gymnasium as gym
 
     import h2r_envs
-    from h2r_envs.robomimic.robosuite_setup import (
-        ROBOSUITE_KWARGS,
-        make_robosuite,
-        seeded_global_numpy,
-    )
+    from h2r_envs.robomimic.robosuite_setup import ROBOSUITE_KWARGS, make_robosuite
+    from h2r_envs.robosuite.adapter import seeded_global_numpy
 
     spec = h2r_envs.get_spec(env_id)
     ours = gym.make(env_id, cameras=("agentview", "robot0_eye_in_hand"), image_size=84)
@@ -100,31 +97,7 @@ def measure_robomimic(env_id: str, frames: int, repeats: int) -> dict:
                           camera_names=list(ROBOSUITE_KWARGS["camera_names"]))
     with seeded_global_numpy(0):
         peer.reset()
-    rng = np.random.default_rng(0)
-    actions = {}
-
-    def between():
-        actions["a"] = rng.uniform(-0.3, 0.3, 7).astype(np.float32)
-
-    last = {}
-
-    def step_ours():
-        last["ours"] = ours.step(actions["a"])[0]["pixels"]
-
-    gl = peer.sim._render_context_offscreen.gl_ctx
-
-    def step_peer():
-        # robosuite makes its GL context current only when it creates it; with our renderer in the
-        # same process it must do so before rendering, as any second renderer would.
-        gl.make_current()
-        last["peer"] = peer.step(actions["a"].astype(np.float64))[0]
-
-    ours_ms, peer_ms, _ = interleaved_ms(step_ours, step_peer, frames=frames, repeats=repeats, between=between)
-    assert all(v.mean() > 10 for v in last["ours"].values()), "our renderer returned a blank frame"
-    assert last["peer"]["agentview_image"].mean() > 10, "robosuite returned a blank frame"
-    ours.close()
-    peer.close()
-    return {"ours": ours_ms, "peer": peer_ms}
+    return _steps_side_by_side(ours, peer, frames, repeats, peer_camera="agentview")
 
 
 def measure_rlbench(env_id: str, frames: int, repeats: int) -> dict:
@@ -132,10 +105,7 @@ def measure_rlbench(env_id: str, frames: int, repeats: int) -> dict:
 
     import h2r_envs
     from h2r_envs.rlbench.scene import MUJOCO_CAMERA, scene_class
-    from h2r_envs.robomimic.robosuite_setup import (
-        controller_config,
-        seeded_global_numpy,
-    )
+    from h2r_envs.robosuite.adapter import controller_config, seeded_global_numpy
 
     spec = h2r_envs.get_spec(env_id)
     cams = ("front", "left_shoulder", "wrist")
@@ -152,9 +122,11 @@ def measure_rlbench(env_id: str, frames: int, repeats: int) -> dict:
     return _steps_side_by_side(ours, peer, frames, repeats)
 
 
-def _steps_side_by_side(ours, peer, frames: int, repeats: int) -> dict:
+def _steps_side_by_side(ours, peer, frames: int, repeats: int, peer_camera: str = "front") -> dict:
     """ms per step of our env (pixels) and of a robosuite env with its camera observations, same random
-    actions, interleaved; both closed afterwards."""
+    actions, interleaved; both closed afterwards (``peer_camera``: one the peer renders, checked not blank)."""
+    from h2r_envs.robosuite.adapter import offscreen_gl_context
+
     rng = np.random.default_rng(0)
     actions, last = {}, {}
 
@@ -164,15 +136,17 @@ def _steps_side_by_side(ours, peer, frames: int, repeats: int) -> dict:
     def step_ours():
         last["ours"] = ours.step(actions["a"])[0]["pixels"]
 
-    gl = peer.sim._render_context_offscreen.gl_ctx
+    gl = offscreen_gl_context(peer)
 
     def step_peer():
-        gl.make_current()  # see measure_robomimic
+        # robosuite makes its GL context current only when it creates it; with our renderer in the
+        # same process it must do so before rendering, as any second renderer would.
+        gl.make_current()
         last["peer"] = peer.step(actions["a"].astype(np.float64))[0]
 
     ours_ms, peer_ms, _ = interleaved_ms(step_ours, step_peer, frames=frames, repeats=repeats, between=between)
     assert all(v.mean() > 10 for v in last["ours"].values()), "our renderer returned a blank frame"
-    assert last["peer"]["front_image"].mean() > 10, "robosuite returned a blank frame"
+    assert last["peer"][f"{peer_camera}_image"].mean() > 10, "robosuite returned a blank frame"
     ours.close()
     peer.close()
     return {"ours": ours_ms, "peer": peer_ms}
@@ -182,10 +156,7 @@ def measure_ur5(env_id: str, frames: int, repeats: int) -> dict:
     import gymnasium as gym
 
     import h2r_envs
-    from h2r_envs.robomimic.robosuite_setup import (
-        controller_config,
-        seeded_global_numpy,
-    )
+    from h2r_envs.robosuite.adapter import controller_config, seeded_global_numpy
     from h2r_envs.ur5gripper.scene import MUJOCO_CAMERA, scene_class
 
     spec = h2r_envs.get_spec(env_id)
@@ -215,7 +186,7 @@ def measure_bimanual(env_id: str, frames: int, repeats: int) -> dict:
     import h2r_envs
     from h2r_envs.bimanual.layout import MUJOCO_CAMERA
     from h2r_envs.bimanual.scene import scene_class
-    from h2r_envs.robomimic.robosuite_setup import controller_config, seeded_global_numpy
+    from h2r_envs.robosuite.adapter import controller_config, seeded_global_numpy
 
     spec = h2r_envs.get_spec(env_id)
     cams = spec.cameras  # front + both wrists

@@ -32,24 +32,14 @@ from gymnasium import spaces
 
 from h2r_envs.bimanual.layout import ARMS, MUJOCO_CAMERA, Readout
 from h2r_envs.bimanual.scene import TABLE_OFFSET, scene_class
-from h2r_envs.core import H2REnv
-from h2r_envs.lighting import SceneLighting
 from h2r_envs.osc import yaw
-from h2r_envs.rendering import MujocoCameras
-from h2r_envs.robomimic.robosuite_setup import (
-    COLLISION_GROUPS,
-    ROBOSUITE_KWARGS,
-    RobosuiteAccess,
-    _quiet_robosuite,
-    controller_config,
-    mujoco_warnings,
-    seeded_global_numpy,
-)
+from h2r_envs.robosuite import RobosuiteEnv
+from h2r_envs.robosuite.adapter import CONTROL_FREQ, controller_config
 from h2r_envs.specs import task_spec
 from h2r_envs.ur5gripper.env import agent_pos_low
 
 
-class BimanualEnv(RobosuiteAccess, H2REnv):
+class BimanualEnv(RobosuiteEnv):
     """One dual-arm task; see the module docstring. A subclass names its suite and robot.
 
     Args:
@@ -60,6 +50,7 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
 
     suite = ""
     robot = ""
+    mujoco_cameras = MUJOCO_CAMERA
     #: Whether the gripper's first finger joint closes towards its lower limit.
     fingers_close_down = False
     state_version = "2"  # 1: parts' quaternions and robosuite's proprio-state
@@ -69,17 +60,10 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
         super().__init__(spec, image_size=image_size, **options)
         self.task = task
         self._task = spec.params
-        _quiet_robosuite()
-        kwargs = {k: ROBOSUITE_KWARGS[k] for k in ("control_freq", "ignore_done")}
-        with seeded_global_numpy(0):
-            self._rs = scene_class()(self._task, robots=[self.robot, self.robot], controller_configs=controller_config(),
-                                     has_renderer=False, has_offscreen_renderer=False, use_camera_obs=False,
-                                     hard_reset=False, horizon=10**6, **kwargs)
-            self._obs = self._rs.reset()
-        self._model, self._data = self._rs.sim.model._model, self._rs.sim.data._data
-        # its GL context is made by the first frame, in the process that draws it
-        self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
-        self._scene_lighting = SceneLighting(self._model, self._data)
+        self._load(lambda: scene_class()(self._task, robots=[self.robot, self.robot],
+                                         controller_configs=controller_config(), has_renderer=False,
+                                         has_offscreen_renderer=False, use_camera_obs=False, hard_reset=False,
+                                         horizon=10**6, control_freq=CONTROL_FREQ, ignore_done=True))
         self._sites = {arm: r.eef_site_id["right"] for arm, r in zip(ARMS, self._rs.robots)}
         # every reset puts the arms back in robosuite's init_qpos (no joint noise): constants of the robots
         self._home = {arm: self.eef_pose(arm) for arm in ARMS}
@@ -131,15 +115,9 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
                 poses[p.name] = (base + [c * x - s * y, s * x + c * y, p.rest_z], base_yaw + turn)
         rs.place(poses)
         self._data.qacc_warmstart[:] = 0.0  # the one thing a soft reset keeps from the last episode
-        rs.sim.forward()
-        self._obs = rs._get_observations(force_update=True)
+        self._observe()
         self._start_z = {p.name: float(rs.part_pos(p.name)[2]) for p in self._movable}
         self._cameras.refresh()
-
-    def _sim_step(self, action: np.ndarray):
-        self._obs, _, _, _ = self._rs.step(action.astype(np.float64))
-        info = self._sim_evaluate()
-        return float(info["is_success"]), False, info
 
     def readout(self) -> Readout:
         """The simulator quantities the rubric reads."""
@@ -158,17 +136,11 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
             info[f"{name}_grams"] = round(grams, 1)
         return info
 
-    def _render_camera(self, camera: str) -> np.ndarray:
-        return self._cameras.render(self._data, MUJOCO_CAMERA[camera])
-
     def _agent_pos(self) -> np.ndarray:
         o = self._obs
         p = np.concatenate([np.concatenate([o[f"robot{i}_eef_pos"], o[f"robot{i}_eef_quat"], o[f"robot{i}_gripper_qpos"]])
                             for i in range(len(ARMS))])
         return np.clip(p.astype(np.float32), self._pos_lo, -self._pos_lo)
-
-    def _physics_warnings(self) -> int:
-        return mujoco_warnings(self._data)
 
     def _state_vector(self) -> np.ndarray:
         rs = self._rs
@@ -202,12 +174,6 @@ class BimanualEnv(RobosuiteAccess, H2REnv):
             out += [(f"{arm}.to_{p.name}", 3) for p in self._offset_parts]
         return out
 
-    def privileged_state(self) -> np.ndarray:
-        return self._state_vector()
-
-    def close(self) -> None:
-        self._cameras.close()
-        self._rs.close()
 
 
 class DualFrankaEnv(BimanualEnv):

@@ -29,9 +29,9 @@ def scene_class():
     from robosuite.models.objects import BallObject, BoxObject, MujocoXMLObject
     from robosuite.models.tasks import ManipulationTask
 
-    from h2r_envs.robomimic.robosuite_setup import table_scene
+    from h2r_envs.robosuite.adapter import SceneHooks, check_grasp, table_scene
 
-    class BimanualScene(TwoArmEnv):
+    class BimanualScene(SceneHooks, TwoArmEnv):
         """Two arms, a table and the task's parts; see the module docstring."""
 
         def __init__(self, task: BimanualTask, **kwargs):
@@ -39,8 +39,7 @@ def scene_class():
             self.table_offset = TABLE_OFFSET
             super().__init__(env_configuration="parallel", base_types="default", **kwargs)
 
-        def _load_model(self):
-            super()._load_model()
+        def build_model(self):
             right = self.robots[0].robot_model
             arena = table_scene(right, TABLE_SIZE, TABLE_OFFSET, {"front": self.task.front_camera})
             for arm, robot in zip(ARMS, self.robots):
@@ -66,8 +65,7 @@ def scene_class():
             return BoxObject(name=p.name, size=list(p.size), rgba=[*p.rgba, 1.0], friction=(1.5, 5e-3, 1e-4),
                              density=300.0)
 
-        def _setup_references(self):
-            super()._setup_references()
+        def bind_references(self):
             model = self.sim.model
             self.part_body = {n: model.body_name2id(o.root_body) for n, o in self.parts.items()}
             table = model.body_name2id("table")
@@ -107,15 +105,12 @@ def scene_class():
             touches the part and the part touches nothing of the table (a bowl held by its wall, where
             the pads' contacts come and go)."""
             gripper, part = self.gripper(arm), self.parts[name]
-            if self._check_grasp(gripper=gripper, object_geoms=part):
+            if check_grasp(self, gripper, part):
                 return True
             return bool(self.check_contact(gripper, part) and not self.check_contact(part, self.table_geoms))
 
         def touch_grams(self, name: str) -> float:
             """The load (g) on ``name``'s touch sensor: the normal contact forces in its site over g."""
             return float(self.sim.data.sensordata[self.touch_adr[name]]) / 9.81 * 1000.0
-
-        def reward(self, action=None):
-            return 0.0
 
     return BimanualScene

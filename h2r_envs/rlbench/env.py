@@ -40,22 +40,11 @@ from gymnasium import spaces
 
 from h2r_base.errors import ConfigError
 from h2r_envs.core import H2REnv, check_choice
-from h2r_envs.lighting import SceneLighting
 from h2r_envs.osc import from_rotvec, pose_action, rotvec
-from h2r_envs.rendering import MujocoCameras
 from h2r_envs.rlbench.scene import MUJOCO_CAMERA, TABLE_OFFSET, scene_class
 from h2r_envs.rlbench.tasks import ACTION_MODES, KEYFRAME_HORIZON
-from h2r_envs.robomimic.robosuite_setup import (
-    COLLISION_GROUPS,
-    PANDA_POS_LO,
-    ROBOSUITE_KWARGS,
-    RobosuiteAccess,
-    _quiet_robosuite,
-    controller_config,
-    mujoco_warnings,
-    panda_agent_pos,
-    seeded_global_numpy,
-)
+from h2r_envs.robosuite import RobosuiteEnv
+from h2r_envs.robosuite.adapter import CONTROL_FREQ, PANDA_POS_LO, check_success, controller_config, panda_agent_pos
 from h2r_envs.specs import task_spec
 from h2r_envs.taskframe import quaternion_outer
 
@@ -84,7 +73,7 @@ def decode_keyframe(action: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     return centre + a[:3] * half, from_rotvec(a[3:6] * ROT_SCALE) @ R_REF, (1.0 if a[6] >= 0 else -1.0)
 
 
-class RLBenchEnv(RobosuiteAccess, H2REnv):
+class RLBenchEnv(RobosuiteEnv):
     """One RLBench-style task; see the module docstring for the contract details.
 
     Args:
@@ -96,6 +85,7 @@ class RLBenchEnv(RobosuiteAccess, H2REnv):
     """
 
     option_choices: ClassVar[dict[str, Sequence[str]]] = {**H2REnv.option_choices, "action_mode": ACTION_MODES}
+    mujoco_cameras = MUJOCO_CAMERA
 
     def __init__(self, task: str, *, action_mode: str = "keyframe", keyframe_steps: int = 100,
                  image_size: int = 128, **options):
@@ -107,18 +97,9 @@ class RLBenchEnv(RobosuiteAccess, H2REnv):
             raise ConfigError(f"keyframe_steps must be a positive int, got {keyframe_steps!r}")
         self.keyframe_steps = int(keyframe_steps)
         self._task = spec.params
-        _quiet_robosuite()
-        kwargs = {k: ROBOSUITE_KWARGS[k] for k in ("robots", "control_freq", "ignore_done")}
-        with seeded_global_numpy(0):
-            self._rs = scene_class()(self._task, task, controller_configs=controller_config(), has_renderer=False,
-                                     has_offscreen_renderer=False, use_camera_obs=False, hard_reset=False,
-                                     horizon=10**6, **kwargs)
-            self._obs = self._rs.reset()
-        self._model, self._data = self._rs.sim.model._model, self._rs.sim.data._data
-        # its GL context is made by the first frame, in the process that draws it
-        self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
-        self._scene_lighting = SceneLighting(self._model, self._data)
-        self._site = self._rs.robots[0].eef_site_id["right"]
+        self._load(lambda: scene_class()(self._task, task, robots="Panda", controller_configs=controller_config(),
+                                         has_renderer=False, has_offscreen_renderer=False, use_camera_obs=False,
+                                         hard_reset=False, horizon=10**6, control_freq=CONTROL_FREQ, ignore_done=True))
         self._touched, self._n_actions, self._last_steps = False, 0, 0
         self._build_spaces(7, spaces.Box(PANDA_POS_LO, -PANDA_POS_LO, dtype=np.float32),
                            spaces.Box(-np.inf, np.inf, (len(self._state_vector()),), np.float32))
@@ -136,13 +117,12 @@ class RLBenchEnv(RobosuiteAccess, H2REnv):
         self._soft_reset(rng)
         xy = np.array(t.center) + rng.uniform(-1.0, 1.0, 2) * np.array(t.xy_range)
         rs.place(TABLE_OFFSET + np.array([xy[0], xy[1], 0.0]), float(rng.uniform(-t.yaw_range, t.yaw_range)))
-        rs.sim.forward()
-        self._obs = rs._get_observations(force_update=True)
+        self._observe()
         self._cameras.refresh()
         self._touched, self._n_actions, self._last_steps = False, 0, 0
 
     def _control_step(self, action: np.ndarray) -> None:
-        self._obs, _, _, _ = self._rs.step(action.astype(np.float64))
+        self._step_robosuite(action)
         self._touched = self._touched or self._rs.part_touched()
 
     def _sim_step(self, action: np.ndarray):
@@ -164,7 +144,7 @@ class RLBenchEnv(RobosuiteAccess, H2REnv):
                 now = self.eef_pose()[0]
                 still = float(np.linalg.norm(now - prev)) < STILL
                 prev = now
-                if (e < ARRIVED_POS and r < ARRIVED_ROT and still and k >= 4) or self._rs._check_success():
+                if (e < ARRIVED_POS and r < ARRIVED_ROT and still and k >= 4) or check_success(self._rs):
                     break
             self._last_steps = k
         info = self._sim_evaluate()
@@ -174,20 +154,14 @@ class RLBenchEnv(RobosuiteAccess, H2REnv):
     def _sim_evaluate(self) -> dict[str, Any]:
         rs, t = self._rs, self._task
         moved = rs.hinge_open - rs.hinge_angle()
-        success = bool(rs._check_success())
+        success = check_success(rs)
         subgoals = {f"{t.part}_touched": bool(self._touched), f"{t.part}_half_closed": moved > t.success_delta / 2,
                     "closed": success}
         return {"is_success": success, "subgoals": subgoals, "hinge_angle": rs.hinge_angle(),
                 "keyframe_steps": self._last_steps}
 
-    def _render_camera(self, camera: str) -> np.ndarray:
-        return self._cameras.render(self._data, MUJOCO_CAMERA[camera])
-
     def _agent_pos(self) -> np.ndarray:
         return panda_agent_pos(self._obs)
-
-    def _physics_warnings(self) -> int:
-        return mujoco_warnings(self._data)
 
     def _state_vector(self) -> np.ndarray:
         rs = self._rs
@@ -196,9 +170,6 @@ class RLBenchEnv(RobosuiteAccess, H2REnv):
         tab = self._data.site_xpos[rs.tab_site]
         return np.concatenate([hinge, pos, [math.sin(yaw), math.cos(yaw)], tab,
                                self._obs["robot0_proprio-state"]]).astype(np.float32)
-
-    def privileged_state(self) -> np.ndarray:
-        return self._state_vector()
 
     #: Where robosuite's ``robot0_proprio-state`` pieces sit in :meth:`_state_vector` (after the 10
     #: object values): joint positions, their cos and sin, joint velocities, end-effector position,
@@ -218,7 +189,3 @@ class RLBenchEnv(RobosuiteAccess, H2REnv):
         return np.concatenate([s[..., 0:1], s[..., 2:10], s[..., p["joint_pos_cos"][0]:p["joint_pos_sin"][1]],
                                s[..., slice(*p["eef_pos"])], quaternion_outer(s[..., slice(*p["eef_quat"])]),
                                s[..., slice(*p["gripper_qpos"])]], axis=-1)
-
-    def close(self) -> None:
-        self._cameras.close()
-        self._rs.close()

@@ -13,7 +13,7 @@ from importlib import resources
 import numpy as np
 
 from h2r_envs.rlbench.tasks import HingedTask
-from h2r_envs.robomimic.robosuite_setup import table_scene
+from h2r_envs.robosuite.adapter import SceneHooks, table_scene
 
 #: RLBench's four fixed cameras, as (position, look-at point) relative to the table's top centre (m).
 #: ``wrist`` is the Panda's own eye-in-hand camera.
@@ -39,7 +39,7 @@ def scene_class():
     from robosuite.models.objects import MujocoXMLObject
     from robosuite.models.tasks import ManipulationTask
 
-    class HingeScene(ManipulationEnv):
+    class HingeScene(SceneHooks, ManipulationEnv):
         """A Panda, a table and one hinged object; see the module docstring."""
 
         def __init__(self, task: HingedTask, name: str, **kwargs):
@@ -48,16 +48,14 @@ def scene_class():
             self.object_pose = (np.array([*task.center, 0.0]) + TABLE_OFFSET, 0.0)
             super().__init__(base_types="default", **kwargs)
 
-        def _load_model(self):
-            super()._load_model()
+        def build_model(self):
             robot = self.robots[0].robot_model
             arena = table_scene(robot, TABLE_SIZE, TABLE_OFFSET, FIXED_CAMERAS)
             self.hinged = MujocoXMLObject(asset_path(self.task.asset), name=self.object_name, joints=None,
                                           obj_type="all", duplicate_collision_geoms=True)
             self.model = ManipulationTask(mujoco_arena=arena, mujoco_robots=[robot], mujoco_objects=[self.hinged])
 
-        def _setup_references(self):
-            super()._setup_references()
+        def bind_references(self):
             model = self.sim.model
             self.object_body_id = model.body_name2id(self.hinged.root_body)
             self.hinge_joint = f"{self.object_name}_hinge"
@@ -84,9 +82,9 @@ def scene_class():
             return bool(self.check_contact(self.robots[0].gripper["right"], self.part_geoms))
 
         def reward(self, action=None):
-            return float(self._check_success())
+            return float(self.success())
 
-        def _check_success(self):
+        def success(self):
             return self.hinge_open - self.hinge_angle() > self.task.success_delta
 
     return HingeScene

@@ -28,22 +28,14 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from h2r_envs.core import H2REnv
-from h2r_envs.lighting import SceneLighting
-from h2r_envs.rendering import MujocoCameras
-from h2r_envs.robomimic.robosuite_setup import (
-    COLLISION_GROUPS,
-    PANDA_POS_LO,
-    make_robosuite,
-    mujoco_warnings,
-    panda_agent_pos,
-    seeded_global_numpy,
-)
+from h2r_envs.robomimic.robosuite_setup import make_robosuite
 from h2r_envs.robomimic.tasks import ObjectReadout
+from h2r_envs.robosuite import RobosuiteEnv
+from h2r_envs.robosuite.adapter import PANDA_POS_LO, check_grasp, check_success, panda_agent_pos, soft_reset
 from h2r_envs.specs import task_spec
 
 
-class RobomimicEnv(H2REnv):
+class RobomimicEnv(RobosuiteEnv):
     """One robomimic task; see the module docstring for the contract details.
 
     Args:
@@ -57,26 +49,15 @@ class RobomimicEnv(H2REnv):
         super().__init__(spec, image_size=image_size, **options)
         self.task = task
         self._task = spec.params
-        with seeded_global_numpy(0):  # robosuite draws model details (Lift's cube size) at load time
-            self._rs = make_robosuite(task)
-            self._obs = self._rs.reset()
-        self._cameras: Any = None  # MujocoCameras once the model is loaded
-        self._bind_model()
+        self._load(lambda: make_robosuite(task))  # robosuite draws model details (Lift's cube size) at load time
         self.mark_episode_start()
         state_dim = len(self._state_vector())
         self._build_spaces(7, spaces.Box(PANDA_POS_LO, -PANDA_POS_LO, dtype=np.float32),
                            spaces.Box(-np.inf, np.inf, (state_dim,), np.float32))
 
-    @property
-    def robosuite_env(self):
-        """The robosuite env inside (experts and the dataset import read its state)."""
-        return self._rs
-
     # --- hooks ---------------------------------------------------------------------------------
     def _sim_reset(self) -> None:
-        with seeded_global_numpy(int(self.np_random.integers(2**31))):
-            self._obs = self._rs.reset()
-        self._reset_grippers()
+        self._soft_reset(self.np_random)
         self._cameras.refresh()
         self.mark_episode_start()
 
@@ -94,11 +75,7 @@ class RobomimicEnv(H2REnv):
 
     def _bind_model(self) -> None:
         """(Re)build what lives on robosuite's compiled model: our cameras, the lights, the gripper."""
-        if self._cameras is not None:
-            self._cameras.close()
-        self._model, self._data = self._rs.sim.model._model, self._rs.sim.data._data
-        self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
-        self._scene_lighting = SceneLighting(self._model, self._data)
+        super()._bind_model()
         self._gripper = self._rs.robots[0].gripper
 
     def set_flat_state(self, state: np.ndarray, *, reset_controllers: bool = False) -> None:
@@ -110,9 +87,7 @@ class RobomimicEnv(H2REnv):
         robomimic's ``reset_to`` does.
         """
         if reset_controllers:
-            with seeded_global_numpy(0):
-                self._rs.reset()
-            self._reset_grippers()
+            self._soft_reset_with(0)
         self._rs.sim.set_state_from_flattened(np.asarray(state, np.float64))
         self.sync_after_state_set()
         if reset_controllers:  # nullspace posture, references and goals from the state just set
@@ -121,10 +96,8 @@ class RobomimicEnv(H2REnv):
                 controller.update_initial_joints(np.array(controller.joint_pos))
                 controller.reset_goal()
 
-    def _reset_grippers(self) -> None:
-        """Zero the grippers' integrated command, which robosuite's soft reset keeps from the last episode."""
-        for gripper in self._rs.robots[0].gripper.values():
-            gripper.current_action = np.zeros_like(gripper.current_action)
+    def _soft_reset_with(self, seed: int) -> None:
+        self._obs = soft_reset(self._rs, seed)
 
     def mark_episode_start(self) -> None:
         """Take the current object height as the episode's start (subgoals measure lifts from it)."""
@@ -136,12 +109,11 @@ class RobomimicEnv(H2REnv):
 
     def sync_after_state_set(self) -> None:
         """Recompute observations after the MuJoCo state was set from outside (dataset import)."""
-        self._rs.sim.forward()
-        self._obs = self._rs._get_observations(force_update=True)
+        self._observe()
 
     def _sim_step(self, action: np.ndarray):
-        self._obs, reward, _, _ = self._rs.step(action.astype(np.float64))
-        return float(reward), False, self._sim_evaluate()
+        reward = self._step_robosuite(action)
+        return reward, False, self._sim_evaluate()
 
     def object_pos(self) -> np.ndarray:
         """World position of the task object (cube, can, square nut)."""
@@ -151,28 +123,15 @@ class RobomimicEnv(H2REnv):
         rs = self._rs
         z = float(self.object_pos()[2])
         readout = ObjectReadout(
-            success=bool(rs._check_success()),
-            grasped=bool(rs._check_grasp(gripper=self._gripper, object_geoms=self._task.object_geoms(rs))),
+            success=check_success(rs),
+            grasped=check_grasp(rs, self._gripper, self._task.object_geoms(rs)),
             z=z, height=z - self._start_z)
         subgoals = {k: bool(v) for k, v in self._task.subgoals(readout, rs).items()}
         return {"is_success": readout.success, "subgoals": subgoals}
 
-    def _render_camera(self, camera: str) -> np.ndarray:
-        return self._cameras.render(self._data, camera)
-
     def _agent_pos(self) -> np.ndarray:
         return panda_agent_pos(self._obs)
-
-    def _physics_warnings(self) -> int:
-        return mujoco_warnings(self._data)
 
     def _state_vector(self) -> np.ndarray:
         o = self._obs
         return np.concatenate([o["object-state"], o["robot0_proprio-state"]]).astype(np.float32)
-
-    def privileged_state(self) -> np.ndarray:
-        return self._state_vector()
-
-    def close(self) -> None:
-        self._cameras.close()
-        self._rs.close()

@@ -32,19 +32,9 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from h2r_envs.core import H2REnv
-from h2r_envs.lighting import SceneLighting
 from h2r_envs.osc import yaw
-from h2r_envs.rendering import MujocoCameras
-from h2r_envs.robomimic.robosuite_setup import (
-    COLLISION_GROUPS,
-    ROBOSUITE_KWARGS,
-    RobosuiteAccess,
-    _quiet_robosuite,
-    controller_config,
-    mujoco_warnings,
-    seeded_global_numpy,
-)
+from h2r_envs.robosuite import RobosuiteEnv
+from h2r_envs.robosuite.adapter import CONTROL_FREQ, controller_config, quiet_robosuite
 from h2r_envs.specs import task_spec
 from h2r_envs.ur5gripper.scene import MUJOCO_CAMERA, TABLE_OFFSET, scene_class
 from h2r_envs.ur5gripper.tasks import Readout
@@ -69,7 +59,7 @@ def _uniform(rng, region) -> np.ndarray:
     return np.array([rng.uniform(x_lo, x_hi), rng.uniform(y_lo, y_hi)])
 
 
-class UR5GripperEnv(RobosuiteAccess, H2REnv):
+class UR5GripperEnv(RobosuiteEnv):
     """One UR5e + Robotiq task; see the module docstring for the contract details.
 
     Args:
@@ -82,6 +72,7 @@ class UR5GripperEnv(RobosuiteAccess, H2REnv):
     #: (``None``: the UR5e's default, the Robotiq 2F-85).
     suite = "ur5gripper"
     gripper_type: str | None = None
+    mujoco_cameras = MUJOCO_CAMERA
     state_version = "2"  # 1: cubes' quaternions, fixtures' yaw, the hinge's velocity and robosuite's proprio-state
 
     def __init__(self, task: str, *, image_size: int = 128, **options):
@@ -89,19 +80,12 @@ class UR5GripperEnv(RobosuiteAccess, H2REnv):
         super().__init__(spec, image_size=image_size, **options)
         self.task = task
         self._task = spec.params
-        _quiet_robosuite()
-        kwargs = {k: ROBOSUITE_KWARGS[k] for k in ("control_freq", "ignore_done")}
+        quiet_robosuite()  # before a hand's gripper model is made
         gripper = {} if self.gripper_type is None else {"gripper_types": self._register_gripper()}
-        with seeded_global_numpy(0):
-            self._rs = scene_class()(self._task, robots="UR5e", controller_configs=controller_config(), **gripper,
-                                     has_renderer=False, has_offscreen_renderer=False, use_camera_obs=False,
-                                     hard_reset=False, horizon=10**6, **kwargs)
-            self._obs = self._rs.reset()
-        self._model, self._data = self._rs.sim.model._model, self._rs.sim.data._data
-        # its GL context is made by the first frame, in the process that draws it
-        self._cameras = MujocoCameras(self._model, self.image_size, hidden_groups=COLLISION_GROUPS)
-        self._scene_lighting = SceneLighting(self._model, self._data)
-        self._site = self._rs.robots[0].eef_site_id["right"]
+        self._load(lambda: scene_class()(self._task, robots="UR5e", controller_configs=controller_config(), **gripper,
+                                         has_renderer=False, has_offscreen_renderer=False, use_camera_obs=False,
+                                         hard_reset=False, horizon=10**6, control_freq=CONTROL_FREQ,
+                                         ignore_done=True))
         self._start_z = {c.name: 0.0 for c in self._task.cubes}
         self._pos_lo = agent_pos_low(len(self._obs["robot0_gripper_qpos"]))
         self._build_spaces(self._rs.action_dim, spaces.Box(self._pos_lo, -self._pos_lo, dtype=np.float32),
@@ -132,15 +116,9 @@ class UR5GripperEnv(RobosuiteAccess, H2REnv):
         # the solver's warm start is the one thing a soft reset keeps from the last episode, and the
         # Robotiq's stiff linkage turns a 1e-12 difference there into 1e-5 after one step
         self._data.qacc_warmstart[:] = 0.0
-        rs.sim.forward()
-        self._obs = rs._get_observations(force_update=True)
+        self._observe()
         self._start_z = {c.name: float(rs.cube_pos(c.name)[2]) for c in t.cubes}
         self._cameras.refresh()
-
-    def _sim_step(self, action: np.ndarray):
-        self._obs, _, _, _ = self._rs.step(action.astype(np.float64))
-        info = self._sim_evaluate()
-        return float(info["is_success"]), False, info
 
     def readout(self) -> Readout:
         """The simulator quantities the rubric reads."""
@@ -158,16 +136,10 @@ class UR5GripperEnv(RobosuiteAccess, H2REnv):
         subgoals = {k: bool(v) for k, v in t.subgoals(r, t).items()}
         return {"is_success": bool(t.success(r, t)), "subgoals": subgoals}
 
-    def _render_camera(self, camera: str) -> np.ndarray:
-        return self._cameras.render(self._data, MUJOCO_CAMERA[camera])
-
     def _agent_pos(self) -> np.ndarray:
         o = self._obs
         p = np.concatenate([o["robot0_eef_pos"], o["robot0_eef_quat"], o["robot0_gripper_qpos"]])
         return np.clip(p.astype(np.float32), self._pos_lo, -self._pos_lo)
-
-    def _physics_warnings(self) -> int:
-        return mujoco_warnings(self._data)
 
     def _state_vector(self) -> np.ndarray:
         rs, t = self._rs, self._task
@@ -209,10 +181,3 @@ class UR5GripperEnv(RobosuiteAccess, H2REnv):
         out += [("eef_pos", 3), ("eef_rot6", 6), ("gripper_qpos", len(self._obs["robot0_gripper_qpos"]))]
         out += [(f"to_{name}", 3) for name in (*(c.name for c in t.cubes), *t.fixtures)]
         return out
-
-    def privileged_state(self) -> np.ndarray:
-        return self._state_vector()
-
-    def close(self) -> None:
-        self._cameras.close()
-        self._rs.close()

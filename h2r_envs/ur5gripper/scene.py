@@ -48,9 +48,9 @@ def scene_class():
     from robosuite.models.objects import BoxObject, MujocoXMLObject
     from robosuite.models.tasks import ManipulationTask
 
-    from h2r_envs.robomimic.robosuite_setup import table_scene
+    from h2r_envs.robosuite.adapter import SceneHooks, check_grasp, table_scene
 
-    class TabletopScene(ManipulationEnv):
+    class TabletopScene(SceneHooks, ManipulationEnv):
         """The UR5e, a table, the task's cubes and fixtures; see the module docstring."""
 
         def __init__(self, task: TabletopTask, **kwargs):
@@ -58,8 +58,7 @@ def scene_class():
             self.table_offset = TABLE_OFFSET
             super().__init__(base_types="default", **kwargs)
 
-        def _load_model(self):
-            super()._load_model()
+        def build_model(self):
             robot = self.robots[0].robot_model
             cameras = {**FIXED_CAMERAS, **({"front": self.task.front_camera} if self.task.front_camera else {})}
             arena = table_scene(robot, TABLE_SIZE, TABLE_OFFSET, cameras)
@@ -78,8 +77,7 @@ def scene_class():
             return BoxObject(name=c.name, size=[c.half] * 3, rgba=[*c.rgba, 1.0], friction=(1.5, 5e-3, 1e-4),
                              density=300.0)
 
-        def _setup_references(self):
-            super()._setup_references()
+        def bind_references(self):
             model = self.sim.model
             self.cube_body = {n: model.body_name2id(o.root_body) for n, o in self.cubes.items()}
             table = model.body_name2id("table")
@@ -132,9 +130,6 @@ def scene_class():
             gripper, obj = self.robots[0].gripper["right"], self.cubes[name]
             if self.task.hand_grasp:
                 return bool(self.check_contact(gripper, obj) and not self.check_contact(obj, self.table_geoms))
-            return bool(self._check_grasp(gripper=gripper, object_geoms=obj))
-
-        def reward(self, action=None):
-            return 0.0
+            return check_grasp(self, gripper, obj)
 
     return TabletopScene

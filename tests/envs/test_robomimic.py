@@ -149,6 +149,7 @@ def test_import_into_another_task_or_a_bad_file_exits_2(tmp_path):
 def test_frames_are_robosuites_camera_observations_upright():
     """Our fast renderer shows what robosuite's own camera observations show, turned upright."""
     from h2r_envs.robomimic.robosuite_setup import make_robosuite
+    from h2r_envs.robosuite.adapter import observations
 
     env = gym.make(LIFT)
     obs, _ = env.reset(seed=0)
@@ -156,7 +157,7 @@ def test_frames_are_robosuites_camera_observations_upright():
     peer.reset()
     peer.sim.set_state_from_flattened(env.unwrapped.flat_state())
     peer.sim.forward()
-    theirs = peer._get_observations(force_update=True)
+    theirs = observations(peer)
     for cam in ("agentview", "robot0_eye_in_hand"):
         ours, ref = obs["pixels"][cam].astype(int), theirs[f"{cam}_image"].astype(int)
         upright = np.abs(ref[::-1] - ours).mean()

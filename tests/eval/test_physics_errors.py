@@ -10,12 +10,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from h2r_envs.robosuite.adapter import raw_model_data
 from h2r_eval.report import markdown_table
 from h2r_eval.rollout import EpisodeRecord
 
 DATA = {
     "h2r/CortexBench-ButtonPress-v0": ({}, lambda base: base._mw.data),
-    "h2r/Robomimic-Lift-v0": ({}, lambda base: base.robosuite_env.sim.data._data),
+    "h2r/Robomimic-Lift-v0": ({}, lambda base: raw_model_data(base.robosuite_env)[1]),
     "h2r/RLBench-CloseBox-v0": ({"action_mode": "delta"}, lambda base: base._data),
 }
 
