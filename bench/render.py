@@ -49,6 +49,7 @@ def measure(env_id: str, size: int, frames: int, repeats: int) -> dict:
     from metaworld.env_dict import ALL_V3_ENVIRONMENTS
 
     import h2r_envs
+    from h2r_envs.cortexbench.metaworld_adapter import draw_placements_at_reset
 
     spec = h2r_envs.get_spec(env_id)
     ours = gym.make(env_id, cameras=("corner2",), image_size=size)
@@ -56,7 +57,7 @@ def measure(env_id: str, size: int, frames: int, repeats: int) -> dict:
     peer = ALL_V3_ENVIRONMENTS[spec.kwargs["metaworld_name"]](
         render_mode="rgb_array", camera_name="corner2", width=size, height=size
     )
-    peer._set_task_called, peer._freeze_rand_vec, peer.seeded_rand_vec = True, False, True
+    draw_placements_at_reset(peer)
     peer.reset()
     peer.render()  # creates MetaWorld's offscreen viewer
     viewer = peer.mujoco_renderer.viewer

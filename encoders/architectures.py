@@ -78,6 +78,14 @@ def _torchvision(name: str, kwargs: dict[str, Any]):
 
 
 register_architecture("timm", _timm)
+
+
+def vit_input_tokens(model, x):
+    """A timm ``VisionTransformer``'s tokens as its first block receives them: patch embedding,
+    position embedding and prefix tokens (timm's private ``_pos_embed``, timm 1.0.31, pinned by
+    ``tests/encoders/test_vit_input_tokens.py``), patch dropout, pre-norm -- ``forward_features`` up to
+    the blocks."""
+    return model.norm_pre(model.patch_drop(model._pos_embed(model.patch_embed(x))))
 register_architecture("torchvision", _torchvision)
 
 

@@ -244,9 +244,11 @@ class Distiller:
     @torch.no_grad()
     def prefix(self, frames: np.ndarray) -> np.ndarray:
         """The frozen blocks' output tokens for uint8 frames (timm's ``forward_features`` up to them)."""
+        from encoders.architectures import vit_input_tokens
+
         m, out = self.encoder.model, []
         for i in range(0, len(frames), 128):
-            x = m.norm_pre(m.patch_drop(m._pos_embed(m.patch_embed(self.encoder.preprocess(frames[i:i + 128])))))
+            x = vit_input_tokens(m, self.encoder.preprocess(frames[i:i + 128]))
             for block in self.frozen:
                 x = block(x)
             out.append(x.numpy())

@@ -26,6 +26,7 @@ import numpy as np
 from gymnasium import spaces
 
 from h2r_envs.core import H2REnv
+from h2r_envs.cortexbench.metaworld_adapter import draw_placements_at_reset, observation_now, observe_the_goal
 from h2r_envs.lighting import SceneLighting
 from h2r_envs.rendering import MujocoCameras
 from h2r_envs.specs import task_spec
@@ -53,11 +54,8 @@ class CortexBenchEnv(H2REnv):
         mw = ALL_V3_ENVIRONMENTS[world.env_name](width=self.image_size, height=self.image_size)
         # What MT1's task objects would set, minus the frozen random vector: placements are drawn
         # from np_random at every reset, and the goal is part of the observation.
-        mw._set_task_called = True
-        mw._freeze_rand_vec = False
-        mw.seeded_rand_vec = True
-        mw._partially_observable = False
-        mw.__dict__.pop("sawyer_observation_space", None)
+        draw_placements_at_reset(mw)
+        observe_the_goal(mw)
         self._mw = mw
         self._subgoal_keys = world.subgoals
 
@@ -82,9 +80,7 @@ class CortexBenchEnv(H2REnv):
         # MetaWorld's reset returns positions from before the objects were placed (no mj_forward
         # after reset_model); recompute so the first observation and frame show the real scene.
         mujoco.mj_forward(mw.model, mw.data)
-        current = mw._get_curr_obs_combined_no_goal()
-        mw._prev_obs = current
-        obs = np.hstack((current, current, mw._get_pos_goal()))
+        obs = observation_now(mw)
         self._state = np.clip(obs.astype(np.float32), self._state_low, self._state_high)
         self._warnings_at_reset = sum(self._warning_counts.tolist())
 

@@ -16,6 +16,7 @@ from torch import nn
 from h2r_base.errors import ConfigError
 from h2r_eval.policies import register_policy
 from h2r_eval.policies.chunked import ChunkedConfig, chunked_policy
+from h2r_eval.policies.lerobot_adapter import act_queued_actions
 from h2r_eval.policies.lerobot_modules import EncoderBackbone, TokenGrid
 
 
@@ -85,10 +86,10 @@ class ACTConfig(ChunkedConfig):
     def needs_observation(self, policy) -> bool:
         if self.temporal_ensemble is not None:
             return True  # a new chunk every step
-        return len(policy._action_queue) == 0
+        return act_queued_actions(policy) == 0
 
     def restartable(self, policy) -> bool:
-        return self.temporal_ensemble is None and len(policy._action_queue) == 0
+        return self.temporal_ensemble is None and act_queued_actions(policy) == 0
 
 
 SPEC = register_policy(chunked_policy(

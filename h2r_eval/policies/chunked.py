@@ -33,6 +33,7 @@ import torch
 
 from h2r_base.errors import ConfigError
 from h2r_eval.policies.base import Actor, PolicyConfig, PolicySpec, TrainContext, write_card
+from h2r_eval.policies.lerobot_adapter import load_weights
 from h2r_eval.policies.lerobot_modules import frames_to_float, tokens_to_grid
 from h2r_eval.policies.sample_windows import TrainingFrames, demo_norms
 from h2r_eval.policies.training import Standardiser, gradient_steps, run_epochs
@@ -376,8 +377,8 @@ def load_chunked(spec: PolicySpec, path: Path, card: dict, encoder=None) -> Chun
 
             info = card["encoder"]
             encoder = encoders.make(info["name"], input_size=info["input_size"])
-        policy = pol_cls._load_as_safetensor(instantiate(cfg, conf, encoder).to(conf.device),
-                                             str(path / "model.safetensors"), conf.device, True)
+        policy = load_weights(pol_cls, instantiate(cfg, conf, encoder).to(conf.device), str(path / "model.safetensors"),
+                              conf.device)
     policy.eval()
     norms = {k: Standardiser.from_dict(v) for k, v in card["norms"].items()}
     return ChunkedActor(spec.name, policy, cfg, norms, {"encoder": card["encoder"], "cameras": card["cameras"]})

@@ -15,6 +15,7 @@ import torch
 from h2r_base.errors import ConfigError
 from h2r_eval.policies import register_policy
 from h2r_eval.policies.chunked import ChunkedConfig, chunked_policy
+from h2r_eval.policies.lerobot_adapter import dp_queued_actions
 from h2r_eval.policies.lerobot_modules import EncoderBackbone
 
 PREDICTIONS = ("epsilon", "sample")
@@ -80,16 +81,16 @@ class DPConfig(ChunkedConfig):
 
     def needs_observation(self, policy) -> bool:
         # the observations of the obs_steps steps that end with a new chunk
-        return len(policy._queues["action"]) < self.obs_steps
+        return dp_queued_actions(policy) < self.obs_steps
 
     def restartable(self, policy) -> bool:
-        return len(policy._queues["action"]) == 0
+        return dp_queued_actions(policy) == 0
 
     def chunk_noise(self, policy, generators):
         # lerobot draws the chunk's initial noise for the whole batch from one generator; one row per
         # slot from the slot's own generator makes an episode independent of its batch (DDIM adds no
         # noise after the first draw: its eta is 0)
-        if len(policy._queues["action"]) or not any(g is not None for g in generators):
+        if dp_queued_actions(policy) or not any(g is not None for g in generators):
             return None
         shape = (policy.config.horizon, policy.config.action_feature.shape[0])
         return torch.stack([torch.randn(shape, generator=g) if g is not None else torch.zeros(shape)
