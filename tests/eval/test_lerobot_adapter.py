@@ -17,7 +17,6 @@ def test_the_queues_and_the_loader_are_where_the_adapter_reads_them():
     from lerobot.policies.act.modeling_act import ACTPolicy
     from lerobot.policies.diffusion.modeling_diffusion import DiffusionPolicy
     from lerobot.policies.pretrained import PreTrainedPolicy
-
     from lerobot.utils.constants import ACTION
 
     assert ACTION == "action"
