@@ -17,6 +17,12 @@ def dp_queued_actions(policy) -> int:
     return len(policy._queues["action"])
 
 
+def dp_queued(policy, key: str) -> list:
+    """What a lerobot ``DiffusionPolicy`` holds queued under ``key`` (an observation key, or
+    ``"action"``), oldest first (the tests read the observations it will condition on)."""
+    return list(policy._queues[key])
+
+
 def act_queued_actions(policy) -> int:
     """Actions a lerobot ``ACTPolicy`` (without temporal ensembling) still holds from its last chunk."""
     return len(policy._action_queue)

@@ -14,6 +14,7 @@ from h2r_eval.policies import get_policy, load_actor
 from h2r_eval.policies.act import ACTConfig
 from h2r_eval.policies.base import TrainContext
 from h2r_eval.policies.dp import DPConfig
+from h2r_eval.policies.lerobot_adapter import dp_queued
 from h2r_eval.policies.sample_windows import TrainingFrames
 from h2r_eval.policies.training import Standardiser
 from h2r_eval.presets import PRESETS
@@ -78,7 +79,7 @@ def test_dp_sees_the_last_two_observations_not_the_latest_twice():
     for t in range(3):
         actor.act([0, 1], feats[t], np.full((2, 2), float(t), np.float32))
     for key, raw in (("observation.environment_state", feats), ("observation.state", [f[:, :2] for f in feats])):
-        queue = list(actor.policy._queues[key])
+        queue = dp_queued(actor.policy, key)
         norm = actor.norms["features" if key.endswith("environment_state") else "state"]
         assert len(queue) == 2
         np.testing.assert_allclose(queue[0].numpy(), norm(raw[1]), rtol=1e-6)

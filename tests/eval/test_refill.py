@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from h2r_eval.policies.base import Actor
+from h2r_eval.policies.lerobot_adapter import dp_queued
 from h2r_eval.rollout import EvalSettings, Observer, RolloutTimings, _run_wave
 from tests.eval.test_chunked import _episodes, train
 
@@ -110,7 +111,7 @@ def test_dp_restarted_slot_starts_with_its_first_observation_as_history():
     actor.restart([1])
     new = np.array([[float(step)] * 6, [-5.0] * 6], np.float32)
     actor.act([0, 1], new, np.zeros((2, 2), np.float32))
-    queue = [e.numpy() for e in actor.policy._queues["observation.environment_state"]]
+    queue = [e.numpy() for e in dp_queued(actor.policy, "observation.environment_state")]
     norm = actor.norms["features"]
     np.testing.assert_allclose(queue[0][1], norm(new)[1], rtol=1e-6)  # slot 1: its first observation twice
     np.testing.assert_allclose(queue[1][1], norm(new)[1], rtol=1e-6)
