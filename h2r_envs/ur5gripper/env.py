@@ -13,8 +13,9 @@ Replicas, not the real set-ups (see :mod:`h2r_envs.ur5gripper.tasks`).
   cup, symmetric about its axis, none) and its tilt (the x, y of its up axis); per fixture its position
   and, for the box, its yaw (the bowl is round); the lid's hinge angle (CloseBox, OpenBox); the
   end-effector's position and rotation as the first two columns of its matrix (no quaternion sign
-  flips), the gripper's or hand's joint positions; the offset from the end-effector to every object
-  and fixture. No velocities.
+  flips), the gripper's joint positions; the offset from the end-effector to every object and
+  fixture. No velocities. The LEAP hand replicas keep the proprio-state vector
+  (:attr:`UR5GripperEnv.task_frame_state`, :meth:`UR5GripperEnv._proprio_state_vector`).
 * Frames come from our :class:`~h2r_envs.rendering.MujocoCameras` (fast settings, collision geoms
   hidden), not robosuite's camera observations.
 * ``reset(seed=s)`` fixes the episode: every object's position (uniform in its task region) and yaw
@@ -32,6 +33,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from h2r_base.errors import ConfigError
 from h2r_envs.osc import yaw
 from h2r_envs.robosuite import RobosuiteEnv
 from h2r_envs.robosuite.adapter import CONTROL_FREQ, controller_config, quiet_robosuite
@@ -74,6 +76,8 @@ class UR5GripperEnv(RobosuiteEnv):
     gripper_type: str | None = None
     mujoco_cameras = MUJOCO_CAMERA
     state_version = "2"  # 1: cubes' quaternions, fixtures' yaw, the hinge's velocity and robosuite's proprio-state
+    #: The task-frame state (version 2) or the proprio-state one (1: :meth:`_proprio_state_vector`).
+    task_frame_state = True
 
     def __init__(self, task: str, *, image_size: int = 128, **options):
         spec = task_spec(self.suite, task)
@@ -142,6 +146,8 @@ class UR5GripperEnv(RobosuiteEnv):
         return np.clip(p.astype(np.float32), self._pos_lo, -self._pos_lo)
 
     def _state_vector(self) -> np.ndarray:
+        if not self.task_frame_state:
+            return self._proprio_state_vector()
         rs, t = self._rs, self._task
         out: list[np.ndarray] = []
         for c in t.cubes:
@@ -163,8 +169,24 @@ class UR5GripperEnv(RobosuiteEnv):
         out += [pos - eef for pos, _ in fixtures.values()]
         return np.concatenate(out).astype(np.float32)
 
+    def _proprio_state_vector(self) -> np.ndarray:
+        """``state_version`` 1: every cube's position and quaternion, every fixture's position and yaw
+        (sin, cos), the lid's hinge angle and velocity, then robosuite's proprio-state (joint angles,
+        their cos and sin, joint velocities, end-effector pose, the gripper's or hand's joint positions
+        and velocities)."""
+        rs, t, d = self._rs, self._task, self._data
+        parts = [np.concatenate([rs.cube_pos(c.name), d.xquat[rs.cube_body[c.name]]]) for c in t.cubes]
+        for name in t.fixtures:
+            pos, rot = rs.fixture_pose(name)
+            parts.append(np.concatenate([pos, _heading(yaw(rot))]))
+        if "box" in t.fixtures:
+            parts.append([rs.hinge_angle(), float(d.qvel[rs.hinge_qvel])])
+        return np.concatenate([*parts, self._obs["robot0_proprio-state"]]).astype(np.float32)
+
     def state_layout(self) -> list[tuple[str, int]]:
-        """``(name, size)`` of every piece of the state vector, in order."""
+        """``(name, size)`` of every piece of the task-frame state vector, in order."""
+        if not self.task_frame_state:
+            raise ConfigError(f"{self.suite} keeps robosuite's proprio-state (state_version 1): it has no task-frame layout")
         t = self._task
         out: list[tuple[str, int]] = []
         for c in t.cubes:

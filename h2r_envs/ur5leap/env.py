@@ -29,6 +29,11 @@ class UR5LeapEnv(UR5GripperEnv):
 
     suite = "ur5leap"
     gripper_type = "LeapHand"
+    # The task-frame state (the gripper replicas') measured worse here at quick, DP: GraspChicken 13/25 ->
+    # 4/25, StandCup 16/25 -> 6/25 (docs/VALIDITY.md): the hand experts' phases end when the fingers
+    # stop moving, which only the proprio-state's finger velocities show. Kept until one is not worse.
+    state_version = "1"
+    task_frame_state = False
 
     def _register_gripper(self) -> str:
         from h2r_envs.ur5leap.hand import leap_hand_class

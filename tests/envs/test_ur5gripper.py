@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from h2r_base.errors import ConfigError
 from h2r_envs.specs import suite_specs
 from h2r_envs.ur5gripper.scene import TABLE_OFFSET
 from h2r_envs.ur5gripper.tasks import BOWL_RIM
@@ -57,7 +58,7 @@ def test_objects_start_inside_their_regions_and_move_with_the_seed(env_id):
     env.close()
 
 
-@pytest.mark.parametrize("env_id", ["h2r/UR5Gripper-CloseBox-v0", "h2r/UR5Leap-GraspChicken-v0"])
+@pytest.mark.parametrize("env_id", ["h2r/UR5Gripper-CloseBox-v0", "h2r/UR5Gripper-Stack-v0"])
 def test_the_state_is_the_task_frame_named_piece_by_piece(env_id):
     env = gym.make(env_id, obs_mode="state")
     obs, _ = env.reset(seed=2)
@@ -78,6 +79,18 @@ def test_the_state_is_the_task_frame_named_piece_by_piece(env_id):
     for name in task.fixtures:
         np.testing.assert_allclose(pieces[f"to_{name}"], rs.fixture_pose(name)[0] - eef, atol=1e-6)
     assert not any("vel" in name or "quat" in name for name, _ in layout)
+    env.close()
+
+
+def test_the_leap_replicas_keep_the_proprio_state():
+    # measured better there (docs/VALIDITY.md): the hand experts' phases end when the fingers stop moving
+    env = gym.make("h2r/UR5Leap-GraspChicken-v0", obs_mode="state")
+    obs, _ = env.reset(seed=2)
+    u = env.unwrapped
+    assert u.state_version == "1" and obs.shape == (79,) == env.observation_space.shape
+    np.testing.assert_allclose(obs[-len(u._obs["robot0_proprio-state"]):], u._obs["robot0_proprio-state"], atol=1e-6)
+    with pytest.raises(ConfigError, match="proprio-state"):
+        u.state_layout()
     env.close()
 
 
