@@ -121,10 +121,7 @@ def _read_index(path: Path) -> dict[str, dict[str, Any]] | None:
     """An entry's ``index.json`` (``{}`` if there is none); ``None`` if it is not a readable index."""
     if not path.exists():
         return {}
-    try:
-        index = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
+    index = _read_json(path)
     if not isinstance(index, dict):
         return None
     return index if all(k.isdigit() and isinstance(v, dict) and "sha256" in v for k, v in index.items()) else None
@@ -283,6 +280,8 @@ class DemoStore:
         Returns:
             The demo set and the number of expert steps actually simulated (0 when all were cached).
         """
+        import gymnasium as gym
+
         from h2r_envs import experts
 
         expert = experts.make(env_id)
@@ -290,41 +289,35 @@ class DemoStore:
                                 env_options=env_options, action_noise=action_noise)
         directory = self.directory(meta)
         with file_lock(directory.with_name(f".{directory.name}.lock"), "another process is recording these demos"):
-            return self._record(env_id, expert, self.open(meta, list(seeds)), seeds, env_options, cameras, image_size,
-                                lighting, max_episode_steps, progress, workers, action_noise)
-
-    def _record(self, env_id, expert, demo_set, seeds, env_options, cameras, image_size, lighting, max_episode_steps,
-                progress, workers, action_noise) -> tuple[DemoSet, int]:
-        import gymnasium as gym
-
-        missing = demo_set.missing(seeds)
-        expert_steps = 0
-        kwargs = {**(env_options or {}), "cameras": tuple(cameras), "image_size": image_size, "lighting": lighting}
-        if max_episode_steps is not None:
-            kwargs["max_episode_steps"] = max_episode_steps
-        reused = [s for s in seeds if s not in missing]
-        if reused:
-            check_first_state(demo_set, reused[0], kwargs)
-        if missing:
-            bar = progress_bar(total=len(missing), desc=f"demos {env_id}", unit="ep", enabled=progress)
-            try:
-                if workers > 1 and len(missing) > 1:
-                    expert_steps = _record_in_workers(demo_set, env_id, kwargs, missing, min(workers, len(missing)), bar,
-                                                      action_noise)
-                else:
-                    env = gym.make(env_id, **kwargs)
-                    try:
-                        for seed in missing:
-                            episode = record_episode(env, expert, seed, action_noise=action_noise)
-                            expert_steps += len(episode)
-                            demo_set.write(seed, episode)
-                            bar.update(1)
-                    finally:
-                        env.close()
-            finally:
-                bar.close()
-        atomic_write_json(demo_set.directory / "index.json", demo_set.index)
-        return demo_set, expert_steps
+            demo_set = self.open(meta, list(seeds))
+            missing = demo_set.missing(seeds)
+            expert_steps = 0
+            kwargs = {**(env_options or {}), "cameras": tuple(cameras), "image_size": image_size, "lighting": lighting}
+            if max_episode_steps is not None:
+                kwargs["max_episode_steps"] = max_episode_steps
+            reused = [s for s in seeds if s not in missing]
+            if reused:
+                check_first_state(demo_set, reused[0], kwargs)
+            if missing:
+                bar = progress_bar(total=len(missing), desc=f"demos {env_id}", unit="ep", enabled=progress)
+                try:
+                    if workers > 1 and len(missing) > 1:
+                        expert_steps = _record_in_workers(demo_set, env_id, kwargs, missing, min(workers, len(missing)), bar,
+                                                          action_noise)
+                    else:
+                        env = gym.make(env_id, **kwargs)
+                        try:
+                            for seed in missing:
+                                episode = record_episode(env, expert, seed, action_noise=action_noise)
+                                expert_steps += len(episode)
+                                demo_set.write(seed, episode)
+                                bar.update(1)
+                        finally:
+                            env.close()
+                finally:
+                    bar.close()
+            atomic_write_json(demo_set.directory / "index.json", demo_set.index)
+            return demo_set, expert_steps
 
 
 def check_first_state(demo_set: DemoSet, seed: int, kwargs: dict[str, Any]) -> None:
