@@ -27,7 +27,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from encoders.cards import CARDS_ENV
 from h2r_base.errors import ConfigError, UnknownNameError
+from h2r_eval import numerics
 from h2r_eval.pipeline import RunRequest, deterministic_torch, run
 from h2r_eval.results import RunRecord
 
@@ -74,6 +76,7 @@ def compute_cell(request: RunRequest, env_id: str, seed: int, threads: int | Non
 
     if threads is not None:
         torch.set_num_threads(threads)
+    numerics.apply()
     scratch = Path(tempfile.mkdtemp(prefix="h2r-cell-"))
     try:
         sub = dataclasses.replace(request, tasks=[env_id], train_seeds=(seed,), results_dir=scratch, progress=False)
@@ -129,7 +132,8 @@ def run_ray(request: RunRequest, *, address: str | None = None, cpus_per_cell: i
         job.check_stack()
     started_here = False
     if todo and not ray.is_initialized():
-        env_vars = {k: os.environ[k] for k in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "H2R_HOME") if k in os.environ}
+        passed = ("MUJOCO_GL", "PYOPENGL_PLATFORM", "H2R_HOME", CARDS_ENV, numerics.ENV_VAR, *numerics.PORTABLE_ENV)
+        env_vars = {k: os.environ[k] for k in passed if k in os.environ}  # a cluster started elsewhere too
         try:
             if address is None:
                 ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False,

@@ -21,6 +21,7 @@ import numpy as np
 from encoders.base import Encoder
 from h2r_base.progress import progress_bar
 from h2r_base.storage import atomic_save_npy, atomic_write_text, file_sha256, h2r_home
+from h2r_eval import numerics
 from h2r_eval.data import DemoSet, Episode
 
 ENCODE_BATCH = 64
@@ -42,7 +43,9 @@ class FeatureCache:
         """The file of ``episode``'s outputs (an :class:`Episode` or its file's sha256, as the index keeps it)."""
         sha = episode if isinstance(episode, str) else episode.sha256
         view = "state" if not encoder.needs_pixels else f"{camera}-{image_size}"
-        return self.root / encoder.fingerprint[:32] / f"{view}-{output}-{augmentation}" / f"{sha[:32]}.npy"
+        # portable kernels give other bits, so their features are kept apart (native paths unchanged)
+        kernels = "" if not encoder.needs_pixels or numerics.mode() == numerics.DEFAULT else f"-{numerics.mode()}"
+        return self.root / f"{encoder.fingerprint[:32]}{kernels}" / f"{view}-{output}-{augmentation}" / f"{sha[:32]}.npy"
 
     def episode_features(self, encoder: Encoder, episode: Episode, camera: str, image_size: int,
                          output: str = "pooled") -> np.ndarray:

@@ -24,7 +24,7 @@ from h2r_base.storage import DiskFullError, check_folder, file_lock, h2r_home
 from h2r_envs.core import check_choice, check_env_options, env_option_defaults
 from h2r_envs.lighting import LIGHTING_MODES
 from h2r_envs.specs import TaskSpec, suite_specs
-from h2r_eval import dagger
+from h2r_eval import dagger, numerics
 from h2r_eval.dagger import check_labellers, dagger_rounds
 from h2r_eval.data import DemoSet, DemoStore
 from h2r_eval.features import FeatureCache
@@ -259,6 +259,8 @@ class Run:
             **({"demo_source": {k: f"{r.source['format']}:{r.source['sha256']}" for k in by_task}}
                if r.source is not None else {}),
             **({"until_decided": True} if r.until_decided else {}),
+            # only off the default, so that native ids stay: portable kernels make other numbers
+            **({"numerics": mode} if (mode := numerics.mode()) != numerics.DEFAULT else {}),
             **({"dagger_rounds": rounds} if (rounds := dagger_rounds(r.demos)) else {}),
             # only where an expert or a state layout is past its first version, so that older ids stay
             **({"task_versions": moved} if (moved := self._moved_versions()) else {}),

@@ -23,6 +23,7 @@ from typing import Any
 
 from h2r_base.errors import ConfigError
 from h2r_base.storage import atomic_write_json, config_hash, file_lock
+from h2r_eval import numerics
 
 #: 2: per-task ``cameras``, ``preset_settings``, ``policy_settings``, ``eval_seeds`` and ``demo_seeds``
 #: in the configuration, per-task asset hashes in the fingerprints.
@@ -115,6 +116,7 @@ def machine() -> dict[str, Any]:
         "torch_deterministic_algorithms": torch.are_deterministic_algorithms_enabled(),
         "cuda": torch.cuda.is_available(),
         "mujoco_gl": os.environ.get("MUJOCO_GL", ""),
+        **numerics.effective(),
     }
 
 

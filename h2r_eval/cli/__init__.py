@@ -108,6 +108,12 @@ def _add_cards(p: argparse.ArgumentParser) -> None:
                    help="also read the encoder cards in this folder (repeatable; sets $H2R_CARDS for the workers)")
 
 
+def _add_compute(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--numerics", choices=("native", "portable"), default=None,
+                   help="CPU kernels: native (default: the fastest for this CPU) | portable (the code paths Intel "
+                        "and AMD AVX2 CPUs run alike; slower; see docs/reproducibility.md); sets $H2R_NUMERICS")
+
+
 def _use_cards(folders: list[Path]) -> None:
     """Put ``--cards`` folders in front of ``$H2R_CARDS`` (env workers and Ray inherit it)."""
     from encoders.cards import CARDS_ENV
@@ -175,6 +181,7 @@ def _add_run(sub) -> None:
     _add_executor(run)
     _add_common(run, suite_required=True)
     _add_cards(run)
+    _add_compute(run)
 
 
 def _add_executor(p: argparse.ArgumentParser) -> None:
@@ -212,6 +219,7 @@ def _add_demos(sub) -> None:
 
 def _add_pretrain(sub) -> None:
     pre = sub.add_parser("pretrain", help="MAE / R3M pre-training (or build the default sim-mae-tiny)")
+    _add_compute(pre)
     pre.add_argument("--method", default="mae", help="mae | r3m (default: mae)")
     pre.add_argument("--preset", default="smoke",
                      help="paper | smoke | sim-mae-tiny | distilled-vit-tiny (default: smoke)")
@@ -261,6 +269,7 @@ def _add_table(sub) -> None:
     tab.add_argument("--no-run", action="store_true", help="only show what results/ holds")
     _add_executor(tab)
     _add_cards(tab)
+    _add_compute(tab)
     tab.add_argument("--results", type=Path, default=Path("results"), help="results directory (default: results)")
     tab.add_argument("--no-progress", action="store_true")
 
@@ -284,6 +293,7 @@ def _add_validate(sub) -> None:
                           "beside the ladder (default: sim-mae-tiny when its weights are here)")
     _add_common(val, suite_required=True)
     _add_cards(val)
+    _add_compute(val)
 
 
 def _add_probe(sub) -> None:
@@ -298,6 +308,7 @@ def _add_probe(sub) -> None:
     pro.add_argument("--out", type=Path, help="also write the Markdown table to this file")
     _add_common(pro, suite_required=True)
     _add_cards(pro)
+    _add_compute(pro)
 
 
 def _add_power(sub) -> None:
@@ -379,14 +390,17 @@ def _main(argv: list[str] | None = None) -> int:
         return 2
     threads = _cap_threads()
     from h2r_base.errors import H2RError
+    from h2r_eval import numerics
 
     t0 = time.perf_counter()
     try:
+        numerics.select(getattr(args, "numerics", None))  # before torch is imported: its kernels read it
         import torch
 
         from h2r_eval.cli import commands
 
         torch.set_num_threads(threads)
+        numerics.apply()
         _use_cards(getattr(args, "cards", []))
         rc = commands.COMMANDS[args.command](args)
     except H2RError as err:
