@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from h2r_base.devices import device_name, resolve_device
 from h2r_base.errors import ConfigError
 from h2r_base.storage import DiskFullError, check_folder, file_lock, h2r_home
 from h2r_envs.core import check_choice, check_env_options, env_option_defaults
@@ -75,6 +76,9 @@ class RunRequest:
     until_decided: bool = False
     """Sequential evaluation (:mod:`h2r_eval.sequential`): cells may stop before the preset's episodes;
     part of the configuration, so such a run never shares a result file with a fixed-length one."""
+    device: str | None = None
+    """Where the encoder and the policy run: ``cpu``, ``cuda`` or ``auto``; ``None``: ``$H2R_DEVICE``, else
+    ``auto`` (:func:`h2r_base.devices.resolve_device`). Recorded per cell, not part of the run's id."""
     eval_limit: int | None = None
     """Evaluate only each cell's first this many evaluation seeds now, keeping the cell partial (and its
     trained policy) for a later call (what :func:`h2r_eval.sequential.run_until_decided` steps)."""
@@ -201,7 +205,8 @@ class Run:
         self.request = request
         self.policy: PolicySpec = get_policy(request.policy)
         self.plans = [self._plan(spec) for spec in request.specs()]
-        self.encoder = encoders.make(request.encoder, request.checkpoint,
+        self.device = resolve_device(request.device)
+        self.encoder = encoders.make(request.encoder, request.checkpoint, device=self.device,
                                      input_size=self.plans[0].preset.encoder_input_size)
         if not self.encoder.needs_pixels and any(p.policy_config.reads != "features" for p in self.plans):
             raise ConfigError(f"{request.encoder_name} reads no pixels: it has neither spatial tokens nor a network "
@@ -222,6 +227,10 @@ class Run:
             if changed:
                 raise ConfigError(f"{self.record.path} was made with other {what} ({', '.join(changed)}); move it "
                                   "away or pass another --results to run with this install")
+
+    def machine(self) -> dict[str, Any]:
+        """A cell's ``machine`` record: :func:`h2r_eval.results.machine` and the device the networks ran on."""
+        return {**machine(), "device": device_name(self.device)}
 
     def _plan(self, spec: TaskSpec) -> TaskPlan:
         preset = self.request.preset.for_task(spec)
@@ -340,7 +349,7 @@ class Run:
             evaluated.append({"epoch": epoch, "success_rate": _rate(result.episodes), "episodes": result.episodes})
 
         every = self.request.eval_every if checkpoints else None
-        context = TrainContext(encoder=self.encoder, cameras=plan.cameras, progress=self.request.progress,
+        context = TrainContext(encoder=self.encoder, cameras=plan.cameras, progress=self.request.progress, device=self.device,
                                desc=desc or f"train {self.policy.name} {plan.spec.task} seed {seed}",
                                checkpoint_every=every, on_checkpoint=on_checkpoint if every else None)
         return self.policy.train(episodes, plan.policy_config, seed, context), evaluated
@@ -383,7 +392,7 @@ class Run:
             cell = {"partial": True, "episodes": (cell or {}).get("episodes", []), "demos_used": len(good),
                     "final_train_loss": actor.losses[-1] if actor.losses else None,
                     "gradient_steps": actor.gradient_steps, "checkpoints": checkpoints,
-                    "machine": machine()}
+                    "machine": self.machine()}
             self.record.add_cell(env_id, seed, cell)
             self.record.save()
         assert cell is not None  # a kept policy belongs to a recorded (partial) cell
@@ -401,8 +410,8 @@ class Run:
         cell.update(success_rate=_rate(result.episodes), episodes=result.episodes,
                     timings={"train_s": round(t1 - t0, 3), "eval_s": round(t2 - t1, 3), **result.timings.as_dict()})
         cell.pop("partial")
-        if cell.get("machine") != machine():  # resumed elsewhere: the evaluation ran on another machine
-            cell["eval_machine"] = machine()
+        if cell.get("machine") != self.machine():  # resumed elsewhere: the evaluation ran on another machine
+            cell["eval_machine"] = self.machine()
         if not cell.get("checkpoints"):
             cell.pop("checkpoints", None)
         self.record.count(eval_frames_encoded=result.frames_encoded)

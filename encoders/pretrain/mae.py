@@ -78,7 +78,7 @@ class MaskedAutoencoder(nn.Module):
     def random_masking(self, x: torch.Tensor, mask_ratio: float, generator: torch.Generator | None = None):
         n, length, d = x.shape
         keep = int(length * (1 - mask_ratio))
-        noise = torch.rand(n, length, device=x.device, generator=generator)
+        noise = torch.rand(n, length, generator=generator).to(x.device)  # drawn on the CPU: one mask on any device
         ids_shuffle = torch.argsort(noise, dim=1)
         ids_restore = torch.argsort(ids_shuffle, dim=1)
         x_kept = torch.gather(x, 1, ids_shuffle[:, :keep].unsqueeze(-1).expand(-1, -1, d))

@@ -27,6 +27,7 @@ from encoders.base import IMAGENET_MEAN, IMAGENET_STD
 from encoders.checkpoints import record_sha256
 from encoders.pretrain.data import Video
 from encoders.pretrain.presets import PretrainPreset
+from h2r_base.devices import device_name, resolve_device
 from h2r_base.errors import ConfigError
 from h2r_base.progress import progress_bar
 from h2r_base.storage import atomic_write, atomic_write_json, atomic_write_text
@@ -73,8 +74,9 @@ class Pretrainer:
     """Builds the model for a preset and trains it on videos, resuming from ``out_dir`` if possible."""
 
     def __init__(self, preset: PretrainPreset, videos: list[Video], out_dir: Path, *, heldout: list[Video] | None = None,
-                 text_encoder=None, progress: bool = True):
+                 text_encoder=None, progress: bool = True, device: str | None = None):
         self.preset, self.out_dir, self.progress = preset, Path(out_dir), progress
+        self.device = resolve_device(device)  # None: $H2R_DEVICE, else CUDA when torch sees it
         self.text = text_encoder
         self.videos, self.heldout = videos, heldout or []
         arch_kwargs = dict(preset.arch_kwargs)
@@ -96,6 +98,7 @@ class Pretrainer:
                 from encoders.pretrain.r3m import R3MObjective
 
                 self.model = R3MObjective(encoder, dim, text_encoder.dim, hidden=preset.r3m_hidden)
+        self.model.to(self.device)
         params = [p for p in self.model.parameters() if p.requires_grad]
         if preset.method == "mae":
             self.opt = torch.optim.AdamW(params, lr=preset.lr, betas=(0.9, 0.95), weight_decay=preset.weight_decay)
@@ -106,7 +109,8 @@ class Pretrainer:
         self.step, self.losses = 0, list[float]()
         self.gen = torch.Generator().manual_seed(preset.seed)
         self.rng = np.random.default_rng(preset.seed)
-        self.report: dict[str, Any] = {"preset": preset.as_dict(), "videos": len(videos), "heldout_videos": len(self.heldout)}
+        self.report: dict[str, Any] = {"preset": preset.as_dict(), "videos": len(videos), "heldout_videos": len(self.heldout),
+                                       "device": device_name(self.device)}
         if preset.method == "r3m":
             self.report["text_encoder"] = text_encoder.name
         self._lang_cache: dict[str, torch.Tensor] = {}
@@ -138,7 +142,7 @@ class Pretrainer:
     def _mae_batch(self) -> torch.Tensor:
         idx = torch.randint(0, len(self.frames), (self.preset.batch_size,), generator=self.gen).numpy()
         x = _normalise(torch.from_numpy(self.frames[idx]))
-        return random_resized_crop(x, self.preset.image_size, self.preset.crop_min_scale, self.gen)
+        return random_resized_crop(x, self.preset.image_size, self.preset.crop_min_scale, self.gen).to(self.device)
 
     def _lang(self, labels: list[str]) -> torch.Tensor:
         missing = [s for s in set(labels) if s not in self._lang_cache]
@@ -156,7 +160,8 @@ class Pretrainer:
         b = frames.shape[0]
         x = _normalise(torch.from_numpy(frames.reshape(b * 5, *frames.shape[2:]))).reshape(b, 5, 3, *frames.shape[2:4])
         labels = [self.videos[v].label for v in vids]
-        return x, self._lang(labels), torch.tensor([bool(s) for s in labels])
+        return (x.to(self.device), self._lang(labels).to(self.device),
+                torch.tensor([bool(s) for s in labels], device=self.device))
 
     # --- evaluation ----------------------------------------------------------------------------
     @torch.no_grad()
@@ -169,7 +174,7 @@ class Pretrainer:
         self.model.eval()
         total, n = 0.0, 0
         for i in range(0, len(frames), 128):
-            x = _normalise(torch.from_numpy(frames[i : i + 128]))
+            x = _normalise(torch.from_numpy(frames[i : i + 128])).to(self.device)
             loss, _, _ = self.model(x, self.preset.mask_ratio, generator=gen)
             total += float(loss) * len(x)
             n += len(x)
@@ -216,7 +221,7 @@ class Pretrainer:
         from safetensors.torch import save
 
         weights = self.out_dir / "encoder.safetensors"
-        tensors = {k: v.detach().contiguous() for k, v in self.encoder.state_dict().items()}
+        tensors = {k: v.detach().cpu().contiguous() for k, v in self.encoder.state_dict().items()}
         atomic_write(weights, lambda f: f.write(save(tensors)))
         record_sha256(weights)
         fmt = "timm" if self.preset.architecture.startswith("timm:") else "torchvision"

@@ -109,9 +109,21 @@ def _add_cards(p: argparse.ArgumentParser) -> None:
 
 
 def _add_compute(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--device", choices=("auto", "cpu", "cuda"), default=None,
+                   help="where the encoders, policies and pre-training run: auto (default: CUDA when torch sees "
+                        "it) | cpu | cuda; recorded per cell; sets $H2R_DEVICE")
     p.add_argument("--numerics", choices=("native", "portable"), default=None,
                    help="CPU kernels: native (default: the fastest for this CPU) | portable (the code paths Intel "
                         "and AMD AVX2 CPUs run alike; slower; see docs/reproducibility.md); sets $H2R_NUMERICS")
+
+
+def _use_device(device: str | None) -> None:
+    """Check ``--device`` now (one line if CUDA is asked for and absent) and hand it to every process."""
+    from h2r_base.devices import ENV_VAR, resolve_device
+
+    if device is not None:
+        resolve_device(device)
+        os.environ[ENV_VAR] = device
 
 
 def _use_cards(folders: list[Path]) -> None:
@@ -401,6 +413,7 @@ def _main(argv: list[str] | None = None) -> int:
 
         torch.set_num_threads(threads)
         numerics.apply()
+        _use_device(getattr(args, "device", None))
         _use_cards(getattr(args, "cards", []))
         rc = commands.COMMANDS[args.command](args)
     except H2RError as err:

@@ -186,6 +186,9 @@ class TrainContext:
     """Every this many epochs (but the last), hand a snapshot to ``on_checkpoint`` (max over training)."""
     on_checkpoint: Callable[[Actor, int], None] | None = None
     """Called with an actor of the policy as it is after that epoch, and the epoch."""
+    device: str = "cpu"
+    """Where the policy trains (``cpu`` or ``cuda``, resolved); a policy's own ``device`` setting, when not
+    ``auto``, wins."""
 
 
 @dataclass(frozen=True)

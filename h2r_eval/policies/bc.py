@@ -98,7 +98,8 @@ def policy_inputs(features: np.ndarray, agent_pos: np.ndarray, window: int) -> n
 
 def train_bc(episodes: list[dict[str, np.ndarray]], config: BCConfig, *, seed: int, progress: bool = True,
              desc: str = "train bc", every: int | None = None,
-             on_checkpoint: Callable[[BCPolicy, int], None] | None = None) -> tuple[BCPolicy, list[float]]:
+             on_checkpoint: Callable[[BCPolicy, int], None] | None = None,
+             device: str = "cpu") -> tuple[BCPolicy, list[float]]:
     """Train a BC policy on cached features.
 
     Args:
@@ -106,6 +107,8 @@ def train_bc(episodes: list[dict[str, np.ndarray]], config: BCConfig, *, seed: i
         config: Training settings.
         seed: Seeds initialisation and batch order.
         every, on_checkpoint: ``on_checkpoint(policy in eval mode, epoch)`` every ``every`` epochs.
+        device: Where it trains (``cpu``, ``cuda``); the policy stays there. The batch order is drawn on
+            the CPU either way.
 
     Returns:
         The policy in eval mode and the mean loss of every epoch (of the standardised actions with
@@ -123,11 +126,13 @@ def train_bc(episodes: list[dict[str, np.ndarray]], config: BCConfig, *, seed: i
         policy.action_mean.copy_(torch.from_numpy(mean))
         policy.action_scale.copy_(torch.from_numpy(np.where(std > 1e-6, std, 1.0).astype(np.float32)))
         y_t = (y_t - policy.action_mean) / policy.action_scale
+    policy, x_t, y_t = policy.to(device), x_t.to(device), y_t.to(device)
     opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
     loss_fn = nn.MSELoss()
 
     def step(idx: torch.Tensor) -> float:
         opt.zero_grad()
+        idx = idx.to(x_t.device)
         loss = loss_fn(policy.net(x_t[idx]), y_t[idx])
         loss.backward()
         opt.step()
@@ -181,7 +186,7 @@ class BCActor(Actor):
             rows.append(flare_fuse(seq, self.window)[-1])
         x = np.concatenate([np.stack(rows), agent_pos.astype(np.float32)], axis=1)
         with torch.inference_mode():
-            return self.policy(torch.from_numpy(x)).numpy()
+            return self.policy(torch.from_numpy(x).to(self.policy.action_mean.device)).cpu().numpy()
 
     def save(self, path: str | Path) -> Path:
         """The MLP's weights as safetensors plus the card (config, layer sizes, encoder)."""
@@ -189,7 +194,8 @@ class BCActor(Actor):
 
         path = Path(path)
         path.mkdir(parents=True, exist_ok=True)
-        save_file({k: v.contiguous() for k, v in self.policy.state_dict().items()}, str(path / WEIGHTS_FILE))
+        save_file({k: v.detach().cpu().contiguous() for k, v in self.policy.state_dict().items()},
+                  str(path / WEIGHTS_FILE))
         return write_card(path, "bc", self.config, in_dim=self.policy.in_dim, action_dim=self.policy.action_dim,
                           **self.card)
 
@@ -204,7 +210,7 @@ def _train(episodes: list[dict], config: BCConfig, seed: int, context: TrainCont
             report(BCActor(policy, config, card=card), epoch)
 
     policy, losses = train_bc(episodes, config, seed=seed, progress=context.progress, desc=context.desc,
-                              every=context.checkpoint_every, on_checkpoint=on_checkpoint)
+                              every=context.checkpoint_every, on_checkpoint=on_checkpoint, device=context.device)
     actor = BCActor(policy, config, losses=losses, card=card)
     actor.gradient_steps = gradient_steps(sum(len(e["actions"]) for e in episodes), epochs=config.epochs,
                                           batch_size=config.batch_size, min_batch=2)

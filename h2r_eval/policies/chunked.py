@@ -168,13 +168,14 @@ def input_features(cfg: ChunkedConfig, *, state_dim: int, cameras: tuple[str, ..
     return feats
 
 
-def lerobot_config(cfg: ChunkedConfig, inputs: dict, action_dim: int, encoder_dim: int = 0):
-    """lerobot's config for ``cfg`` (no pretrained backbone, nothing downloaded)."""
+def lerobot_config(cfg: ChunkedConfig, inputs: dict, action_dim: int, encoder_dim: int = 0, device: str | None = None):
+    """lerobot's config for ``cfg`` (no pretrained backbone, nothing downloaded), on ``device`` (default:
+    ``cfg``'s)."""
     from lerobot.configs.types import FeatureType, PolicyFeature
 
     conf_cls, _ = cfg.lerobot_classes()
     outputs = {"action": PolicyFeature(FeatureType.ACTION, (action_dim,))}
-    return conf_cls(input_features=inputs, output_features=outputs, device=cfg.torch_device,
+    return conf_cls(input_features=inputs, output_features=outputs, device=device or cfg.torch_device,
                     pretrained_backbone_weights=None, **cfg.lerobot_kwargs(encoder_dim))
 
 
@@ -200,6 +201,8 @@ def train_chunked(name: str, episodes: list[dict], cfg: ChunkedConfig, seed: int
     recorded in the actor's card either way.
     """
     cfg.validate()
+    # the run's --device where the policy's own setting is auto (the card keeps auto: it loads anywhere)
+    where = context.device if cfg.device == "auto" else cfg.torch_device
     encoder = context.encoder
     norms = demo_norms(episodes, cfg.action_normalization if cfg.normalize_actions else None)
     data = TrainingFrames(episodes, cfg, norms)
@@ -214,8 +217,8 @@ def train_chunked(name: str, episodes: list[dict], cfg: ChunkedConfig, seed: int
                             token_grid=grid, image_size=image_size)
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
-        conf = lerobot_config(cfg, inputs, data.actions.shape[1], encoder.dim if encoder is not None else 0)
-        device = torch.device(cfg.torch_device)
+        conf = lerobot_config(cfg, inputs, data.actions.shape[1], encoder.dim if encoder is not None else 0, where)
+        device = torch.device(where)
         policy = instantiate(cfg, conf, encoder).to(device)
         gen = torch.Generator().manual_seed(seed)
         opt = torch.optim.AdamW(policy.get_optim_params(), lr=cfg.lr or policy.config.optimizer_lr,

@@ -19,7 +19,22 @@ def _facts(run: dict[str, Any]) -> list[tuple[str, str, Any]]:
     facts += [("evaluation seeds", env, seeds) for env, seeds in cfg.get("eval_seeds", {}).items()]
     keys = fp.get("demo_keys", {})
     facts += [("demo set", f"{env} ({keys.get(env, '?')})", h) for env, h in fp.get("demos", {}).items()]
+    facts.append(("training device", "", "+".join(sorted(run_devices(run))) or "cpu"))
     return facts
+
+
+def run_devices(run: dict[str, Any]) -> set[str]:
+    """``cpu`` / ``cuda``: where its cells' networks ran (cells recorded before ``--device``: ``cpu``).
+
+    A cell trained on a GPU and one trained on a CPU are not the same draw at all (other kernels, other
+    reductions), so a table refuses to pair them unless ``--allow-mismatch``."""
+    kinds = set()
+    for cells in run.get("results", {}).values():
+        for cell in cells.values():
+            for key in ("machine", "eval_machine"):
+                if isinstance(cell.get(key), dict):
+                    kinds.add(str(cell[key].get("device") or "cpu").partition(":")[0])
+    return kinds
 
 
 def fingerprint_conflicts(runs: list[dict[str, Any]]) -> tuple[list[str], set[str]]:
@@ -39,7 +54,7 @@ def fingerprint_conflicts(runs: list[dict[str, Any]]) -> tuple[list[str], set[st
 
 #: What of a cell's ``machine`` record decides its floating-point results (see docs/reproducibility.md).
 NUMERICS_FIELDS = ("cpu_model", "torch_cpu_capability", "torch_threads", "torch_deterministic_algorithms", "cuda",
-                   "numerics")
+                   "numerics", "device")
 
 
 def numerics_class(machine: dict[str, Any]) -> str:
@@ -49,7 +64,8 @@ def numerics_class(machine: dict[str, Any]) -> str:
     mode = m["numerics"] or "native"
     return (f"{m['cpu_model'] or '?'} {m['torch_cpu_capability'] or '?'}, {m['torch_threads']} threads"
             + ("" if m["torch_deterministic_algorithms"] else ", nondeterministic") + (", CUDA" if m["cuda"] else "")
-            + ("" if mode == "native" else f", {mode} numerics"))
+            + ("" if mode == "native" else f", {mode} numerics")
+            + ("" if (m["device"] or "cpu") == "cpu" else f", on {m['device']}"))
 
 
 def run_numerics(run: dict[str, Any]) -> set[str]:
