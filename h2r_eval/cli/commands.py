@@ -347,6 +347,13 @@ def cmd_pretrain(args) -> int:
         if value:
             raise ConfigError(f"{flag} is an option of --preset distilled-vit-tiny, not of --preset {args.preset}")
 
+    from h2r_base.devices import resolve_device
+
+    # the log's first line at once: what runs, where (the first progress line follows within 30 s)
+    what = ("the default encoder: expert demos of CortexBench's tasks, then MAE on their frames"
+            if args.preset == "sim-mae-tiny" else f"on {args.data}")
+    method = "mae" if args.preset == "sim-mae-tiny" else args.method
+    print(f"[h2r-eval] pretrain {method} {args.preset} on {resolve_device(None)}: {what}", flush=True)
     report = pretrain(args.method, args.preset, data=args.data, labels=args.labels, out_dir=args.out,
                       text_encoder=args.text_encoder, progress=not args.no_progress, architecture=args.architecture,
                       steps=args.steps, batch_size=args.batch_size, lr=args.lr, image_size=args.image_size)

@@ -33,9 +33,10 @@ def test_smoke_pretraining_learns_and_loads_back(method, demo_root, tmp_path, ca
     out = tmp_path / method
     assert main(["pretrain", "--method", method, "--preset", "smoke", "--data", str(demo_root), "--out", str(out),
                  "--no-progress"]) == 0
-    assert "card" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert printed.startswith(f"[h2r-eval] pretrain {method} smoke on cpu: on {demo_root}\n") and "card" in printed
     report = json.loads((out / "report.json").read_text())
-    assert report["steps"] == 30
+    assert report["steps"] == 30 and report["device"] == "cpu"
     first, last = report["loss_first"], report["loss_last_mean"]
     assert last < first, (first, last)
     import warnings
