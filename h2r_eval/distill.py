@@ -36,6 +36,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from h2r_base.devices import resolve_device
 from h2r_base.errors import ConfigError
 from h2r_base.plugins import resolve
 from h2r_base.progress import progress_bar
@@ -218,7 +219,8 @@ class Distiller:
         from encoders.builtin import make_random
 
         self.suite, self.recipe, self.tasks, self.steps, self.out_dir = suite, recipe, tasks, steps, Path(out_dir)
-        self.encoder = cast(TimmViTEncoder, make_random(recipe.base, input_size=input_size))
+        self.device = resolve_device(None)  # $H2R_DEVICE (--device), else CUDA when torch sees it
+        self.encoder = cast(TimmViTEncoder, make_random(recipe.base, input_size=input_size, device=self.device))
         model = self.encoder.model
         k = recipe.trainable_blocks
         if not 1 <= k <= len(model.blocks):
@@ -230,7 +232,7 @@ class Distiller:
         # the frozen blocks' tokens of every frame, once: (task, episode-camera) -> (T, N, D)
         self.tokens = [[self.prefix(f) for f in progress_bar(t.frames, desc=f"tokens {t.env_id}", enabled=progress)]
                        for t in tasks]
-        self.heads = torch.nn.ModuleList([torch.nn.Linear(self.encoder.dim, t.n_targets) for t in tasks])
+        self.heads = torch.nn.ModuleList([torch.nn.Linear(self.encoder.dim, t.n_targets) for t in tasks]).to(self.device)
         self.init_heads()
         params = list(self.train_modules.parameters()) + list(self.heads.parameters())
         self.opt = torch.optim.AdamW(params, lr=recipe.lr, weight_decay=recipe.weight_decay)
@@ -251,19 +253,19 @@ class Distiller:
             x = vit_input_tokens(m, self.encoder.preprocess(frames[i:i + 128]))
             for block in self.frozen:
                 x = block(x)
-            out.append(x.numpy())
+            out.append(x.cpu().numpy())
         return np.concatenate(out)
 
     def features(self, tokens: np.ndarray | torch.Tensor) -> torch.Tensor:
         """The CLS feature (after the final norm) from frozen-block tokens."""
-        x = torch.as_tensor(tokens)
+        x = torch.as_tensor(tokens).to(self.device)
         for block in self.trained:
             x = block(x)
         return self.encoder.model.norm(x)[:, 0]
 
     @torch.no_grad()
     def _all_features(self, tokens: np.ndarray) -> np.ndarray:
-        return np.concatenate([self.features(tokens[i:i + 512]).numpy() for i in range(0, len(tokens), 512)])
+        return np.concatenate([self.features(tokens[i:i + 512]).cpu().numpy() for i in range(0, len(tokens), 512)])
 
     @torch.no_grad()
     def init_heads(self) -> None:
@@ -315,10 +317,10 @@ class Distiller:
             group["lr"] = self.lr_at(self.step)
         rows = torch.randint(0, self.n_frames, (self.recipe.batch_size,), generator=self.gen).numpy()
         task_of = np.searchsorted(self.starts, rows, side="right") - 1
-        loss = torch.zeros(())
+        loss = torch.zeros((), device=self.device)
         for ti in np.unique(task_of):
             r = rows[task_of == ti] - self.starts[ti]
-            y = torch.from_numpy(self.y[ti][r])
+            y = torch.from_numpy(self.y[ti][r]).to(self.device)
             loss = loss + F.mse_loss(self.heads[ti](self.features(self.x[ti][r])), y, reduction="sum") / y.shape[1]
         loss = loss / len(rows)
         self.opt.zero_grad()
@@ -329,7 +331,7 @@ class Distiller:
         return self.losses[-1]
 
     def encoder_weights(self) -> dict[str, torch.Tensor]:
-        return {k: v.detach().clone().contiguous() for k, v in self.encoder.model.state_dict().items()}
+        return {k: v.detach().cpu().clone().contiguous() for k, v in self.encoder.model.state_dict().items()}
 
 
 def r2_score(y: np.ndarray, pred: np.ndarray) -> float:
@@ -392,7 +394,7 @@ def heldout_r2(name: str, suite: str, recipe: DistillRecipe, env_options: dict) 
     import encoders
     from h2r_eval.probe import probe_split, ridge_r2
 
-    enc, store, out = encoders.make(name), DemoStore(), {}
+    enc, store, out = encoders.make(name, device=resolve_device(None)), DemoStore(), {}
     for spec in suite_specs(suite):
         cameras, image_size, _, n_run = demo_plan(spec, recipe.run_preset)
         fit, held = probe_split(n_run)

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from h2r_base.devices import resolve_device
 from h2r_base.errors import ConfigError
 from h2r_envs.specs import TaskSpec, suite_specs
 
@@ -167,7 +168,8 @@ def probe(encoder_names: list[str], suite: str, *, preset, tasks: list[str] | No
     for name in encoder_names:
         t0 = time.perf_counter()
         input_sizes = {p.encoder_input_size for _, p, _, _ in plans}
-        encoder = encoders.make(name, input_size=input_sizes.pop() if len(input_sizes) == 1 else None)
+        encoder = encoders.make(name, input_size=input_sizes.pop() if len(input_sizes) == 1 else None,
+                                device=resolve_device(None))
         label = labels[name]
         result.r2[label] = {}
         for spec, p, cams, demos in plans:
