@@ -100,4 +100,41 @@ def progress_bar(iterable: Iterable | None = None, *, enabled: bool = True, **kw
         kwargs.setdefault("leave", False)
         return tqdm(iterable, **kwargs)
     kwargs.pop("leave", None)
+    _LAST_BAR[0] = str(kwargs.get("desc") or _LAST_BAR[0])
     return LogProgress(iterable, **kwargs)
+
+
+#: The label of the last bar a log was given: what the run heartbeat says it is past.
+_LAST_BAR = ["start"]
+_RUN_HEARTBEAT: list[threading.Thread] = []
+
+
+def start_run_heartbeat(stream=None) -> threading.Event | None:
+    """In a log (stderr not a terminal), one line whenever the log has been quiet for an interval, bars
+    or none: ``[progress] still running, after demos h2r/…: 2:31 elapsed``. The bars' own heartbeat
+    covers a slow step inside a bar; this covers the phases between bars (checks, loading, starting
+    workers), so a log never stays quiet for longer than :data:`LOG_INTERVAL_S` plus a poll. Once per
+    process; returns the event that stops it, or ``None`` (nothing started) on a terminal or when one
+    runs already."""
+    if (stream or sys.stderr).isatty() or _RUN_HEARTBEAT:
+        return None
+    start, stop = time.monotonic(), threading.Event()
+
+    def beat() -> None:
+        while not stop.wait(LOG_INTERVAL_S / 10):
+            poll, now = LOG_INTERVAL_S / 10, time.monotonic()
+            if now - _LAST_LINE[0] >= LOG_INTERVAL_S + poll:  # a bar's heartbeat, when one runs, comes first
+                _LAST_LINE[0] = now
+                elapsed = int(now - start)
+                out = stream or sys.stderr  # looked up each time: whatever stderr is now
+                try:
+                    out.write(f"[progress] still running, after {_LAST_BAR[0]}: "
+                              f"{elapsed // 60}:{elapsed % 60:02d} elapsed\n")
+                    out.flush()
+                except (OSError, ValueError):  # the stream is gone (closed, a broken pipe): stop speaking
+                    return
+
+    thread = threading.Thread(target=beat, name="run-heartbeat", daemon=True)
+    _RUN_HEARTBEAT.append(thread)
+    thread.start()
+    return stop

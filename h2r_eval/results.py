@@ -129,6 +129,9 @@ class RunRecord:
     """One result file, loaded if it exists (to resume), saved atomically."""
 
     def __init__(self, config: dict[str, Any], results_dir: Path = RESULTS_DIR):
+        #: (inode, mtime, size) of the file as this record last wrote it: a save re-reads it only if
+        #: another process replaced it since (the per-episode saves of a lone run read nothing)
+        self._written: tuple[int, int, int] | None = None
         self.id = run_id(config)
         self.path = Path(results_dir) / "runs" / f"{self.id}.json"
         if self.path.exists():
@@ -197,7 +200,16 @@ class RunRecord:
         with self._lock():
             self._merge_disk()
 
+    def _stamp(self) -> tuple[int, int, int] | None:
+        try:
+            st = self.path.stat()
+        except OSError:
+            return None
+        return st.st_ino, st.st_mtime_ns, st.st_size
+
     def _merge_disk(self) -> None:
+        if self._written is not None and self._stamp() == self._written:
+            return  # the file is still the one this record wrote last: nothing to take in
         try:
             disk = json.loads(self.path.read_text())["results"]
         except (OSError, ValueError, KeyError, TypeError):
@@ -218,6 +230,7 @@ class RunRecord:
             self._merge_disk()
             self.data["updated"] = now()
             atomic_write_json(self.path, self.data)
+            self._written = self._stamp()
 
 
 SCHEMA_PATH = Path(__file__).with_name("schemas") / "result.schema.json"

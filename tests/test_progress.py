@@ -98,3 +98,26 @@ def test_an_iterated_bar_counts_each_step_once_when_the_heartbeat_draws_it(monke
     assert all(n <= 12 for n in counts) and "/? epoch" not in "".join(lines), lines
     assert counts == sorted(counts) and lines[-1].startswith("[progress] train: 12/12 epoch"), lines
     assert bar.n == 12
+
+
+def test_the_run_heartbeat_speaks_between_bars_and_not_over_them(monkeypatch):
+    """Phases with no bar at all (checks, loading, starting workers) get a line every interval too; a
+    log that a bar spoke in recently gets none."""
+    import io
+
+    monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.2)
+    monkeypatch.setattr(progress, "_RUN_HEARTBEAT", [])
+    monkeypatch.setattr(progress, "_LAST_BAR", ["demos h2r/X"])
+    log = io.StringIO()  # not a terminal
+    stop = progress.start_run_heartbeat(log)
+    assert stop is not None and progress.start_run_heartbeat(log) is None, "once per process"
+    time.sleep(1.0)  # five intervals with nothing printed
+    quiet_lines = log.getvalue().splitlines()
+    for _ in range(10):  # a bar printing every 0.1 s: the heartbeat stays out
+        progress._LAST_LINE[0] = time.monotonic()
+        time.sleep(0.1)
+    stop.set()
+    lines = log.getvalue().splitlines()
+    assert 3 <= len(quiet_lines) <= 5, quiet_lines
+    assert all(line.startswith("[progress] still running, after demos h2r/X: 0:0") for line in quiet_lines)
+    assert len(lines) - len(quiet_lines) <= 1, lines

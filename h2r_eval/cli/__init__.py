@@ -413,6 +413,10 @@ def _main(argv: list[str] | None = None) -> int:
 
         torch.set_num_threads(threads)
         numerics.apply()
+        if not getattr(args, "no_progress", False):
+            from h2r_base.progress import start_run_heartbeat
+
+            start_run_heartbeat()  # in a log: a line at least every interval, between bars too
         _use_device(getattr(args, "device", None))
         _use_cards(getattr(args, "cards", []))
         rc = commands.COMMANDS[args.command](args)

@@ -4,7 +4,7 @@
 
     data                     attrs: env_args (JSON), total
     data/demo_<i>            attrs: model_file (MJCF XML), num_samples
-    data/demo_<i>/actions    (N, 7)
+    data/demo_<i>/actions    (N, A)     A: the task's action space (7 for robosuite's OSC_POSE arm + gripper)
     data/demo_<i>/states     (N, 1 + nq + nv)   robosuite's flattened MuJoCo state before each action
     data/demo_<i>/rewards    (N,)   dones (N,)   obs/..., next_obs/... (not needed: we re-render)
 
@@ -123,7 +123,8 @@ def import_file(path: str | Path, env_id: str, *, cameras: tuple[str, ...] | Non
             env = gym.make(env_id, cameras=cameras, image_size=image_size)
             try:
                 for seed, name in progress_bar(todo, desc=f"import {path.name}", unit="demo", enabled=progress):
-                    episode, report = _import_demo(env.unwrapped, f["data"][name], name, seed)
+                    episode, report = _import_demo(env.unwrapped, f["data"][name], name, seed,
+                                                   int(env.action_space.shape[0]))
                     demo_set.write(seed, episode, source_demo=name, max_drift=report.max_drift,
                                    final_drift=report.final_drift)
                     reports.append(report)
@@ -138,7 +139,7 @@ def import_file(path: str | Path, env_id: str, *, cameras: tuple[str, ...] | Non
     return demo_set, reports
 
 
-def _import_demo(base, demo, name: str, seed: int) -> tuple[Episode, DemoReport]:
+def _import_demo(base, demo, name: str, seed: int, action_dim: int) -> tuple[Episode, DemoReport]:
     for key in ("actions", "states"):
         if key not in demo:
             raise ConfigError(f"{name} has no '{key}' dataset")
@@ -148,8 +149,9 @@ def _import_demo(base, demo, name: str, seed: int) -> tuple[Episode, DemoReport]
     states = np.asarray(demo["states"], np.float64)
     rewards = np.asarray(demo["rewards"], np.float32) if "rewards" in demo else np.zeros(len(actions), np.float32)
     dones = np.asarray(demo["dones"], bool) if "dones" in demo else np.zeros(len(actions), bool)
-    if len(states) != len(actions) or actions.ndim != 2 or actions.shape[1] != 7:
-        raise ConfigError(f"{name}: expected N states and N x 7 actions, got {states.shape} and {actions.shape}")
+    if len(states) != len(actions) or actions.ndim != 2 or actions.shape[1] != action_dim:
+        raise ConfigError(f"{name}: expected N states and N x {action_dim} actions (the task's action space), "
+                          f"got {states.shape} and {actions.shape}")
     base.load_model_xml(demo.attrs["model_file"])
     if states.shape[1] != len(base.flat_state()):
         raise ConfigError(f"{name}: states have {states.shape[1]} entries but the demo's model needs "

@@ -72,3 +72,28 @@ def test_a_second_run_waits_and_reuses_the_demos_and_the_cell(tmp_path, monkeypa
     saved = json.loads((results / "runs" / record.name).read_text())
     assert saved["results"] == json.loads(record.read_text())["results"], "the finished cell is kept as it was"
     assert not (home / "policies" / record.stem).exists(), "no policy was trained"
+
+
+def test_a_save_takes_in_what_another_record_wrote_and_rereads_nothing_alone(tmp_path, monkeypatch):
+    from pathlib import Path
+
+    from h2r_eval.results import RunRecord
+
+    config = {"encoder": "e", "suite": "s", "policy": "bc", "preset": "smoke"}
+    ours, episode = RunRecord(config, tmp_path), {"seed": 100000, "success": True, "length": 3}
+    ours.add_episode("h2r/X-v0", 0, episode)
+    theirs = RunRecord(config, tmp_path)  # a second process on the same file
+    theirs.add_cell("h2r/X-v0", 1, {"success_rate": 1.0, "episodes": [episode]})
+    theirs.save()
+    reads = []
+    real = Path.read_text
+    monkeypatch.setattr(Path, "read_text", lambda self, *a, **k: (reads.append(self), real(self, *a, **k))[1])
+    ours.add_episode("h2r/X-v0", 0, {**episode, "seed": 100001})
+    assert reads == [ours.path], "the file another record replaced is read once"
+    on_disk = json.loads(real(ours.path))["results"]["h2r/X-v0"]
+    assert set(on_disk) == {"0", "1"} and len(on_disk["0"]["episodes"]) == 2, "neither record's cell is lost"
+    reads.clear()
+    for i in range(2, 6):
+        ours.add_episode("h2r/X-v0", 0, {**episode, "seed": 100000 + i})
+    assert reads == [], "saves of a file only this record wrote read nothing back"
+    assert len(json.loads(real(ours.path))["results"]["h2r/X-v0"]["0"]["episodes"]) == 6

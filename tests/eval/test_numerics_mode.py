@@ -15,6 +15,7 @@ import sys
 import pytest
 
 from h2r_eval import numerics
+from h2r_eval.submit import check_result
 from h2r_eval.tables.fingerprints import numerics_class
 
 PROBE = ("from h2r_eval import numerics; numerics.select(None); import torch, json; numerics.apply(); "
@@ -64,6 +65,7 @@ def test_a_portable_cell_is_recorded_and_kept_apart(tmp_path, monkeypatch):
     (path,) = (results / "runs").glob("*.json")
     data = json.loads(path.read_text())
     assert data["config"]["numerics"] == "portable"
+    check_result(data)  # the result schema knows the new fields
     cell = data["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]
     assert {k: cell["machine"][k] for k in ("numerics", "mkl_branch", "onednn")} == \
         {"numerics": "portable", "mkl_branch": "COMPATIBLE", "onednn": False}
