@@ -2,10 +2,6 @@
 
 from __future__ import annotations
 
-import copy
-import json
-from pathlib import Path
-
 import numpy as np
 import pytest
 import torch
@@ -15,20 +11,11 @@ from h2r_base.errors import ConfigError
 from h2r_eval.policies.bc import BCConfig, train_bc
 from h2r_eval.tables.fingerprints import fingerprint_conflicts, numerics_class, run_devices
 from tests.conftest import cli_in_process
-
-DATA = Path(__file__).parent / "data" / "make-demo-amd-epyc"
-
-
-def _load(name):
-    return json.loads(next(DATA.glob(f"{name}-*.json")).read_text())
+from tests.eval.test_numerics_mark import load_fixture, on_machine
 
 
 def _on_gpu(run):
-    run = copy.deepcopy(run)
-    for cells in run["results"].values():
-        for cell in cells.values():
-            cell["machine"]["device"] = "cuda:NVIDIA H100 80GB HBM3"
-    return run
+    return on_machine(run, device="cuda:NVIDIA H100 80GB HBM3")
 
 
 @pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")
@@ -56,11 +43,11 @@ def test_bc_on_the_cpu_device_is_the_default_bc():
 
 
 def test_a_gpu_cell_beside_a_cpu_cell_is_refused_unless_allowed():
-    cpu, gpu = _load("random-vit-tiny"), _on_gpu(_load("sim-mae-tiny"))
+    cpu, gpu = load_fixture("random-vit-tiny"), _on_gpu(load_fixture("sim-mae-tiny"))
     assert run_devices(cpu) == {"cpu"} and run_devices(gpu) == {"cuda"}
     conflicts, marked = fingerprint_conflicts([cpu, gpu])
     assert any(c.startswith("training device differs between") for c in conflicts)
     assert marked == {cpu["run_id"], gpu["run_id"]}
-    assert fingerprint_conflicts([cpu, _load("sim-mae-tiny")]) == ([], set()), "two CPU runs: no conflict"
+    assert fingerprint_conflicts([cpu, load_fixture("sim-mae-tiny")]) == ([], set()), "two CPU runs: no conflict"
     machine = gpu["results"]["h2r/CortexBench-Hammer-v0"]["0"]["machine"]
     assert numerics_class(machine).endswith(", on cuda:NVIDIA H100 80GB HBM3")

@@ -22,6 +22,7 @@ from h2r_base.devices import resolve_device
 from h2r_base.errors import ConfigError
 from h2r_eval.policies import get_policy
 from h2r_eval.policies.base import TrainContext
+from tests.eval.test_chunked import _episodes
 
 pytestmark = pytest.mark.gpu
 FEATURE_TOL = 2e-3
@@ -29,15 +30,6 @@ FEATURE_TOL = 2e-3
 
 def _frames(n=8, size=224, seed=0):
     return np.random.default_rng(seed).integers(0, 256, size=(n, size, size, 3), dtype=np.uint8)
-
-
-def _episodes(rng, n=3, t=30, d=6):
-    out = []
-    for _ in range(n):
-        feats = rng.normal(size=(t, d)).astype(np.float32)
-        out.append({"features": feats, "agent_pos": rng.normal(size=(t, 2)).astype(np.float32),
-                    "actions": np.tanh(feats[:, :2]).astype(np.float32)})
-    return out
 
 
 @pytest.mark.parametrize("name", ["random-vit-tiny", "random-resnet18"])

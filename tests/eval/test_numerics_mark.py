@@ -19,33 +19,38 @@ DATA = Path(__file__).parent / "data" / "make-demo-amd-epyc"
 XEON = {"cpu_model": "Intel(R) Xeon(R)", "torch_cpu_capability": "AVX512"}
 
 
-def _load(name):
+def load_fixture(name):
     return json.loads(next(DATA.glob(f"{name}-*.json")).read_text())
 
 
-def _on_xeon(run):
+def on_machine(run, **fields):
+    """A copy of ``run`` whose cells record ``fields`` in their ``machine`` (trained elsewhere)."""
     run = copy.deepcopy(run)
     for cells in run["results"].values():
         for cell in cells.values():
-            cell["machine"].update(XEON)
+            cell["machine"].update(fields)
     return run
 
 
+def _on_xeon(run):
+    return on_machine(run, **XEON)
+
+
 def test_the_fixture_records_its_numerics_class():
-    assert run_numerics(_load("random-vit-tiny")) == {"AMD EPYC AVX2, 2 threads"}
-    assert numerics_class({**_load("random-vit-tiny")["results"]["h2r/CortexBench-Hammer-v0"]["0"]["machine"],
+    assert run_numerics(load_fixture("random-vit-tiny")) == {"AMD EPYC AVX2, 2 threads"}
+    assert numerics_class({**load_fixture("random-vit-tiny")["results"]["h2r/CortexBench-Hammer-v0"]["0"]["machine"],
                            "torch_deterministic_algorithms": False, "cuda": True}) == \
         "AMD EPYC AVX2, 2 threads, nondeterministic, CUDA"
 
 
 def test_one_cpu_class_is_not_marked():
-    assert numerics_conflicts([_load("random-vit-tiny"), _load("sim-mae-tiny")]) == ([], set())
-    text = comparison_table([_load("sim-mae-tiny"), _load("random-vit-tiny")])
+    assert numerics_conflicts([load_fixture("random-vit-tiny"), load_fixture("sim-mae-tiny")]) == ([], set())
+    text = comparison_table([load_fixture("sim-mae-tiny"), load_fixture("random-vit-tiny")])
     assert "‡" not in text and "(p " in text
 
 
 def test_the_fixture_beside_a_cell_of_another_cpu_class_is_marked():
-    amd, xeon = _load("random-vit-tiny"), _on_xeon(_load("sim-mae-tiny"))
+    amd, xeon = load_fixture("random-vit-tiny"), _on_xeon(load_fixture("sim-mae-tiny"))
     [line], marked = numerics_conflicts([amd, xeon])
     assert marked == {amd["run_id"], xeon["run_id"]}
     assert "AMD EPYC AVX2, 2 threads: " + amd["run_id"] in line and "Intel(R) Xeon(R) AVX512" in line
