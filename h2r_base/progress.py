@@ -106,16 +106,16 @@ def progress_bar(iterable: Iterable | None = None, *, enabled: bool = True, **kw
 
 #: The label of the last bar a log was given: what the run heartbeat says it is past.
 _LAST_BAR = ["start"]
-_RUN_HEARTBEAT: list[threading.Thread] = []
+_RUN_HEARTBEAT: list[threading.Event] = []
 
 
 def start_run_heartbeat(stream=None) -> threading.Event | None:
     """In a log (stderr not a terminal), one line whenever the log has been quiet for an interval, bars
     or none: ``[progress] still running, after demos h2r/…: 2:31 elapsed``. The bars' own heartbeat
     covers a slow step inside a bar; this covers the phases between bars (checks, loading, starting
-    workers), so a log never stays quiet for longer than :data:`LOG_INTERVAL_S` plus a poll. Once per
-    process; returns the event that stops it, or ``None`` (nothing started) on a terminal or when one
-    runs already."""
+    workers), so a log never stays quiet for longer than :data:`LOG_INTERVAL_S`. One
+    at a time (:func:`stop_run_heartbeat` ends it); returns the event that stops it, or ``None``
+    (nothing started) on a terminal or when one runs already."""
     if (stream or sys.stderr).isatty() or _RUN_HEARTBEAT:
         return None
     start, stop = time.monotonic(), threading.Event()
@@ -123,7 +123,7 @@ def start_run_heartbeat(stream=None) -> threading.Event | None:
     def beat() -> None:
         while not stop.wait(LOG_INTERVAL_S / 10):
             poll, now = LOG_INTERVAL_S / 10, time.monotonic()
-            if now - _LAST_LINE[0] >= LOG_INTERVAL_S + poll:  # a bar's heartbeat, when one runs, comes first
+            if now - _LAST_LINE[0] >= LOG_INTERVAL_S - poll:  # as a bar's heartbeat: whichever looks first speaks
                 _LAST_LINE[0] = now
                 elapsed = int(now - start)
                 out = stream or sys.stderr  # looked up each time: whatever stderr is now
@@ -134,7 +134,12 @@ def start_run_heartbeat(stream=None) -> threading.Event | None:
                 except (OSError, ValueError):  # the stream is gone (closed, a broken pipe): stop speaking
                     return
 
-    thread = threading.Thread(target=beat, name="run-heartbeat", daemon=True)
-    _RUN_HEARTBEAT.append(thread)
-    thread.start()
+    _RUN_HEARTBEAT.append(stop)
+    threading.Thread(target=beat, name="run-heartbeat", daemon=True).start()
     return stop
+
+
+def stop_run_heartbeat() -> None:
+    """End the run heartbeat (a command that returns stops speaking; the next may start its own)."""
+    while _RUN_HEARTBEAT:
+        _RUN_HEARTBEAT.pop().set()

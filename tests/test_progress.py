@@ -118,6 +118,11 @@ def test_the_run_heartbeat_speaks_between_bars_and_not_over_them(monkeypatch):
         time.sleep(0.1)
     stop.set()
     lines = log.getvalue().splitlines()
-    assert 3 <= len(quiet_lines) <= 5, quiet_lines
+    assert 3 <= len(quiet_lines) <= 6, quiet_lines  # one an interval (a poll early at most)
     assert all(line.startswith("[progress] still running, after demos h2r/X: 0:0") for line in quiet_lines)
     assert len(lines) - len(quiet_lines) <= 1, lines
+    progress.stop_run_heartbeat()  # what h2r-eval does when a command returns: the next may start its own
+    again = progress.start_run_heartbeat(log)
+    assert again is not None
+    progress.stop_run_heartbeat()
+    assert again.is_set()

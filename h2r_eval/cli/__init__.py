@@ -401,10 +401,19 @@ def _main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     threads = _cap_threads()
+    t0 = time.perf_counter()
+    try:
+        return _run_command(args, threads, t0)
+    finally:
+        from h2r_base.progress import stop_run_heartbeat
+
+        stop_run_heartbeat()  # a command called in-process (tests, notebooks) leaves no thread speaking
+
+
+def _run_command(args, threads: int, t0: float) -> int:
     from h2r_base.errors import H2RError
     from h2r_eval import numerics
 
-    t0 = time.perf_counter()
     try:
         numerics.select(getattr(args, "numerics", None))  # before torch is imported: its kernels read it
         import torch
