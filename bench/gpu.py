@@ -57,8 +57,12 @@ def _say(msg: str) -> None:
 
 
 def _workers() -> int:
-    """``--workers auto``: one env worker per core (``$H2R_WORKERS`` when set)."""
-    return int(os.environ.get("H2R_WORKERS") or len(os.sched_getaffinity(0)))
+    """What ``--workers auto`` gives: ``$H2R_WORKERS`` when set, else one env worker per torch thread."""
+    from types import SimpleNamespace
+
+    from h2r_eval.cli.commands import workers
+
+    return workers(SimpleNamespace(workers="auto"))
 
 
 def _mean_length(env_id: str) -> int:
@@ -119,23 +123,23 @@ def policy_steps_per_s(device: str, size: dict) -> dict:
     out = {}
     for name in ("bc", "dp", "act"):
         policy = get_policy(name)
-        cfg = policy.make_config(*preset.policy_layers(name, policy.family))
-        batch = size["policy_batch"] or cfg.batch_size
+        layers = preset.policy_layers(name, policy.family)
+        paper_batch = policy.make_config(*layers).batch_size
+        batch = size["policy_batch"] or paper_batch
         n_eps = max(2, math.ceil(batch * (size["steps"] + 1) / t))
         eps = [{"features": rng.normal(size=(t, FEAT_DIM)).astype(np.float32),
                 "agent_pos": rng.normal(size=(t, state_dim)).astype(np.float32),
                 "actions": np.tanh(rng.normal(size=(t, action_dim))).astype(np.float32)} for _ in range(n_eps)]
         frames = n_eps * t
-        # one epoch over exactly (steps + 1) batches; the first is the warm-up
-        settings = {"epochs": 1, "batch_size": batch}
-        cfg = policy.make_config(*preset.policy_layers(name, policy.family), (settings, True))
+        # one epoch of about (steps + 1) batches, timed whole (the policy's construction included)
+        cfg = policy.make_config(*layers, ({"epochs": 1, "batch_size": batch}, True))
         _sync(device)
         t0 = time.perf_counter()
         actor = policy.train(eps, cfg, 0, TrainContext(progress=False, device=device))
         _sync(device)
         steps = max(1, getattr(actor, "gradient_steps", 0) or math.ceil(frames / batch))
         out[name] = {"steps_per_s": round(steps / (time.perf_counter() - t0), 3), "batch": batch,
-                     "paper_batch": policy.make_config(*preset.policy_layers(name, policy.family)).batch_size}
+                     "paper_batch": paper_batch}
         del actor
         if device == "cuda":
             torch.cuda.empty_cache()

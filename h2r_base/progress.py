@@ -121,8 +121,9 @@ def start_run_heartbeat(stream=None) -> threading.Event | None:
     start, stop = time.monotonic(), threading.Event()
 
     def beat() -> None:
-        while not stop.wait(LOG_INTERVAL_S / 10):
-            poll, now = LOG_INTERVAL_S / 10, time.monotonic()
+        poll = LOG_INTERVAL_S / 10  # as the bars' heartbeat looks
+        while not stop.wait(poll):
+            now = time.monotonic()
             if now - _LAST_LINE[0] >= LOG_INTERVAL_S - poll:  # as a bar's heartbeat: whichever looks first speaks
                 _LAST_LINE[0] = now
                 elapsed = int(now - start)

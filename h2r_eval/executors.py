@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from encoders.cards import CARDS_ENV
+from h2r_base.devices import ENV_VAR as DEVICE_ENV
 from h2r_base.errors import ConfigError, UnknownNameError
 from h2r_eval import numerics
 from h2r_eval.pipeline import RunRequest, deterministic_torch, run
@@ -132,7 +133,8 @@ def run_ray(request: RunRequest, *, address: str | None = None, cpus_per_cell: i
         job.check_stack()
     started_here = False
     if todo and not ray.is_initialized():
-        passed = ("MUJOCO_GL", "PYOPENGL_PLATFORM", "H2R_HOME", CARDS_ENV, numerics.ENV_VAR, *numerics.PORTABLE_ENV)
+        passed = ("MUJOCO_GL", "PYOPENGL_PLATFORM", "H2R_HOME", CARDS_ENV, DEVICE_ENV, numerics.ENV_VAR,
+                  *numerics.PORTABLE_ENV)
         env_vars = {k: os.environ[k] for k in passed if k in os.environ}  # a cluster started elsewhere too
         try:
             if address is None:

@@ -44,7 +44,8 @@ class FeatureCache:
         sha = episode if isinstance(episode, str) else episode.sha256
         view = "state" if not encoder.needs_pixels else f"{camera}-{image_size}"
         # portable kernels give other bits, so their features are kept apart (native paths unchanged)
-        kernels = "" if not encoder.needs_pixels or numerics.mode() == numerics.DEFAULT else f"-{numerics.mode()}"
+        mode = numerics.mode()
+        kernels = "" if not encoder.needs_pixels or mode == numerics.DEFAULT else f"-{mode}"
         return self.root / f"{encoder.fingerprint[:32]}{kernels}" / f"{view}-{output}-{augmentation}" / f"{sha[:32]}.npy"
 
     def episode_features(self, encoder: Encoder, episode: Episode, camera: str, image_size: int,

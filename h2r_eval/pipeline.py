@@ -410,8 +410,9 @@ class Run:
         cell.update(success_rate=_rate(result.episodes), episodes=result.episodes,
                     timings={"train_s": round(t1 - t0, 3), "eval_s": round(t2 - t1, 3), **result.timings.as_dict()})
         cell.pop("partial")
-        if cell.get("machine") != self.machine():  # resumed elsewhere: the evaluation ran on another machine
-            cell["eval_machine"] = self.machine()
+        here = self.machine()
+        if cell.get("machine") != here:  # resumed elsewhere: the evaluation ran on another machine
+            cell["eval_machine"] = here
         if not cell.get("checkpoints"):
             cell.pop("checkpoints", None)
         self.record.count(eval_frames_encoded=result.frames_encoded)

@@ -31,6 +31,7 @@ from typing import Any, cast
 import numpy as np
 import torch
 
+from h2r_base.devices import DEVICES, resolve_device
 from h2r_base.errors import ConfigError
 from h2r_eval.policies.base import Actor, PolicyConfig, PolicySpec, TrainContext, write_card
 from h2r_eval.policies.lerobot_adapter import load_weights
@@ -71,9 +72,7 @@ class ChunkedConfig(PolicyConfig):
 
     @property
     def torch_device(self) -> str:
-        if self.device == "auto":
-            return "cuda" if torch.cuda.is_available() else "cpu"
-        return self.device
+        return resolve_device("auto") if self.device == "auto" else self.device
 
     @property
     def reads(self) -> str:
@@ -93,7 +92,7 @@ class ChunkedConfig(PolicyConfig):
             raise ConfigError(f"inputs must be one of {', '.join(INPUTS)}, got '{self.inputs}'")
         if self.inputs == "tokens" and not self.takes_tokens:
             raise ConfigError("spatial tokens feed ACT only; Diffusion Policy conditions on pooled vectors")
-        if self.device not in ("auto", "cpu", "cuda"):
+        if self.device not in DEVICES:
             raise ConfigError(f"device must be auto, cpu or cuda, got '{self.device}'")
         if self.device == "cuda" and not torch.cuda.is_available():
             raise ConfigError("device cuda requested but torch sees no CUDA device")
