@@ -90,10 +90,25 @@ class UR5GripperEnv(RobosuiteEnv):
                                          has_renderer=False, has_offscreen_renderer=False, use_camera_obs=False,
                                          hard_reset=False, horizon=10**6, control_freq=CONTROL_FREQ,
                                          ignore_done=True))
+        # robosuite puts the arm back in its init_qpos at every reset (no joint noise): a constant of the robot
+        self._home = self.eef_pose()
+        model = self._rs.sim.model
+        lo, hi = model.jnt_range[model.joint_name2id(self._rs.robots[0].gripper["right"].joints[0])]
+        self._finger_range = float(lo), float(hi)  # the Robotiq's driver joint closes towards its upper limit
         self._start_z = {c.name: 0.0 for c in self._task.cubes}
         self._pos_lo = agent_pos_low(len(self._obs["robot0_gripper_qpos"]))
         self._build_spaces(self._rs.action_dim, spaces.Box(self._pos_lo, -self._pos_lo, dtype=np.float32),
                            spaces.Box(-np.inf, np.inf, (len(self._state_vector()),), np.float32))
+
+    def home_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where every episode starts the end-effector site (position, rotation matrix)."""
+        pos, rot = self._home
+        return pos.copy(), rot.copy()
+
+    def finger_closure(self) -> float:
+        """How closed the gripper is: its first joint from its open end (0) to its closed end (1)."""
+        lo, hi = self._finger_range
+        return (float(self._obs["robot0_gripper_qpos"][0]) - lo) / (hi - lo)
 
     def _register_gripper(self) -> str:
         """Make :attr:`gripper_type` known to robosuite (a subclass's own gripper model); returns its name."""

@@ -1,173 +1,123 @@
-"""Scripted experts of the UR5e + Robotiq replicas: end-effector waypoints through the OSC pose controller.
+"""Scripted experts of the UR5e + Robotiq replicas, as memoryless state feedback (:mod:`h2r_envs.experts.feedback`).
 
-Each task is a list of phases, each a target pose for the end-effector site read from the simulator
-every step, a gripper command and the condition that ends it: above the cube, down to it, close
-(until the fingers stop), lift, carry over the goal, lower, open (until the fingers stop), back up;
-CloseBox then pushes the lid's top edge from behind past upright, where it falls shut. Actions come
-from :func:`h2r_envs.osc.pose_action` (position error / 2 cm, rotation error / 0.2 rad), scaled by
-:data:`SPEED` away from the object so that the motion is smooth. Grasp yaw is the cube's modulo
-90 degrees.
+Every step the expert reads where the cubes, the bowl, the box and its lid are and where its hand is,
+and acts from that alone -- no phases, no step counters: PickCube and Stack take the cube down a
+funnel, carry it over its goal and let go there, and go home once it is over the goal and let go (a
+dropped cube is simply picked again); CloseBox does the same with the cube in the box, then, once
+the cube is in the bowl, closes the lid from the lid's angle and the hand's side of it (get above and
+behind the lid's edge, come down behind it, push it past upright, hold over it while it falls shut).
+The hand keeps its home heading: the Robotiq opens to 85 mm, wider than a cube's diagonal (57 mm),
+and closing squares a turned cube up between the fingers, so no turn has to be learnt from the yaw.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from h2r_envs.experts.base import Expert
-from h2r_envs.osc import pose_action, rz, wrap, yaw
+from h2r_envs.experts.feedback import CLOSED, Command, StateFeedback
+from h2r_envs.ur5gripper.tasks import BOWL_INNER
 
-OPEN, CLOSED = -1.0, 1.0
-#: Site height (m) above a cube's centre when grasping it (the Robotiq's pads sit below the site).
-GRASP_DZ = 0.0
-#: How high (m) above the table the arm carries a cube.
-CARRY_Z = 0.16
-#: Action scale while travelling (approaching and carrying use less than full speed).
-SPEED = 0.6
-#: The gripper has stopped when its joints move less than this (rad) per step.
-GRIPPER_STILL = 0.002
-
-
-@dataclass
-class Phase:
-    """One phase: where the site goes, the gripper command, when it is done."""
-
-    target: Callable[[], np.ndarray]
-    grip: float
-    done: Callable[[float], bool]
-    """Position error (m) -> done."""
-    min_steps: int = 0
-    max_steps: int = 120
-    speed: float = SPEED
+#: Where a cube's centre goes over the bowl before it is let go (m above the table): 6 mm above the rim.
+BOWL_DROP_Z = 0.06
+#: A cube dropped onto the other one is let go this far (m) above resting on it.
+STACK_GAP = 0.003
+#: CloseBox: the lid's hinge relative to the box's origin, and the lid's length from the hinge to its
+#: edge (m), from ``box.xml``.
+HINGE = np.array([0.096, 0.0, 0.063])
+LID_LENGTH = 0.192
+#: Past this hinge angle (rad) towards shut the lid falls under its own weight (upright is pi / 2).
+LID_FALLS = math.pi / 2 - 0.05
+#: CloseBox's lid targets relative to the hinge: behind the lid, fingers just below its edge (along the
+#: box's +x, up); through its upright position towards the robot; over the shut lid's middle.
+BEHIND = np.array([0.10, 0.0, 0.15])
+PUSH = np.array([-0.06, 0.0, 0.13])
+PRESS = np.array([-0.10, 0.0, 0.05])
+#: Clearance (m) the hand keeps above the open lid's edge while it goes over to behind it.
+OVER_EDGE = 0.05
 
 
-class TabletopExpert(Expert):
-    """The shared phase machinery; a subclass lists its phases in :meth:`phases`."""
+class TabletopFeedback(StateFeedback):
+    """The UR5e + Robotiq bound to the state-feedback rules: one arm, the task's cubes and fixtures."""
 
-    version = "1"
-    #: This task's carrying height (m above the table).
-    carry_z = CARRY_Z
+    version = "2"  # 1: the phase machinery (waypoints, gripper timing by finger stillness)
+    arms = ("arm",)
 
-    def reset(self, env) -> None:
-        super().reset(env)
-        self._rs = self.env.robosuite_env
-        self._table_z = float(self._rs.table_offset[2])
-        _, self._r0 = self.env.eef_pose()
-        self._rot = self._r0
-        self._phases = self.phases()
-        self._i, self._count = 0, 0
-        self._last_grip = None
+    def eef(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
+        return self.env.eef_pose()
 
-    def phases(self) -> list[Phase]:
-        raise NotImplementedError
+    def home_pose(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
+        return self.env.home_pose()
 
-    # --- helpers the phases use ---------------------------------------------------------------------
-    def cube(self, name: str) -> np.ndarray:
+    def pos(self, name: str) -> np.ndarray:
         return self._rs.cube_pos(name)
 
-    def grasp_rot(self, name: str) -> np.ndarray:
-        """The down-pointing gripper turned to the cube's yaw modulo 90 degrees."""
-        return rz(wrap(yaw(self._rs.cube_rot(name)) - yaw(self._r0), math.pi / 2)) @ self._r0
+    def holds(self, arm: str, name: str) -> bool:
+        return bool(self._rs.grasped(name))
 
-    def gripper_still(self) -> bool:
-        q = np.array(self.env.agent_pos()[7:])  # the gripper's (or hand's) joints
-        still = self._last_grip is not None and float(np.abs(q - self._last_grip).max()) < GRIPPER_STILL
-        self._last_grip = q
-        return still
+    def closure(self, arm: str) -> float:
+        return float(self.env.finger_closure())
 
-    def pick(self, name: str) -> list[Phase]:
-        """Above the cube, down to it, close until the fingers stop, lift to the carrying height."""
-        def above():
-            return self.cube(name) + [0.0, 0.0, 0.10]
+    def let_go_over(self, name: str, goal: np.ndarray, radius: float) -> bool:
+        """``name`` is within ``radius`` of ``goal`` horizontally and not held: let go over its goal (resting
+        there or falling into it; the goals lie outside the regions the objects start in)."""
+        c = self.pos(name)
+        return float(np.linalg.norm(c[:2] - goal[:2])) < radius and not self.holds("arm", name)
 
-        def at():
-            return self.cube(name) + [0.0, 0.0, GRASP_DZ]
+    def pick_and_place(self, name: str, goal: np.ndarray, radius: float) -> Command | None:
+        """Take ``name`` to ``goal`` (its centre there, then let go); ``None`` once it is let go over it."""
+        if self.let_go_over(name, goal, radius):
+            return None
+        if self.holds("arm", name):
+            return self.carry("arm", name, goal)
+        return self.approach("arm", self.pos(name), self._r0["arm"])
 
-        def turn():
-            self._rot = self.grasp_rot(name)
-            return above()
-
-        return [Phase(turn, OPEN, lambda e: e < 0.01),
-                Phase(at, OPEN, lambda e: e < 0.005, speed=0.4),
-                Phase(lambda: self._hold, CLOSED, lambda e: self.gripper_still(), min_steps=4, max_steps=40),
-                Phase(lambda: np.array([*self._hold[:2], self._table_z + self.carry_z]), CLOSED, lambda e: e < 0.02)]
-
-    def place(self, goal: Callable[[], np.ndarray], drop_z: float) -> list[Phase]:
-        """Carry over ``goal()`` (xy), lower to ``drop_z`` above the table, open until still, back up."""
-        def over():
-            return np.array([*goal()[:2], self._table_z + self.carry_z])
-
-        def down():
-            return np.array([*goal()[:2], self._table_z + drop_z])
-
-        return [Phase(over, CLOSED, lambda e: e < 0.01),
-                Phase(down, CLOSED, lambda e: e < 0.006, speed=0.4),
-                Phase(lambda: self._hold, OPEN, lambda e: self.gripper_still(), min_steps=4, max_steps=40),
-                Phase(over, OPEN, lambda e: e < 0.02)]
-
-    # --- the loop -------------------------------------------------------------------------------------
-    def hand_action(self, grip) -> np.ndarray:
-        """The end-effector part of the action for a phase's ``grip`` (the Robotiq: one command)."""
-        return np.array([grip], np.float32)
-
-    def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
-        pos, cur = self.env.eef_pose()
-        if self._count == 0:
-            self._hold = pos  # where the site was when the phase began (grip / release hold there)
-        phase = self._phases[min(self._i, len(self._phases) - 1)]
-        a, e, _ = pose_action(phase.target(), self._rot, 0.0, pos, cur)
-        a[:3] *= phase.speed
-        self._count += 1
-        if self._i < len(self._phases) - 1 and (
-                (phase.done(e) and self._count >= phase.min_steps) or self._count >= phase.max_steps):
-            self._i, self._count = self._i + 1, 0
-        return np.concatenate([a[:6], self.hand_action(phase.grip)]).astype(np.float32)
+    def bowl_goal(self) -> np.ndarray:
+        bowl = self._rs.fixture_pose("bowl")[0]
+        return np.array([bowl[0], bowl[1], self._table_z + BOWL_DROP_Z])
 
 
-class PickCubeExpert(TabletopExpert):
-    """PickCube: pick the cube, lower it into the bowl's middle, let go."""
+class PickCubeExpert(TabletopFeedback):
+    """PickCube: pick the cube, carry it over the bowl's middle, let go."""
 
-    def phases(self) -> list[Phase]:
-        return [*self.pick("cube"), *self.place(lambda: self._rs.fixture_pose("bowl")[0], 0.06)]
-
-
-class StackExpert(TabletopExpert):
-    """Stack: pick the blue cube, lower it onto the yellow one, let go."""
-
-    def phases(self) -> list[Phase]:
-        yellow = self._rs.task.cube("yellow")
-        return [*self.pick("blue"), *self.place(lambda: self.cube("yellow"), 2 * yellow.half + 0.025)]
+    def command(self, arm: str) -> Command:
+        goal = self.bowl_goal()
+        return self.pick_and_place("cube", goal, BOWL_INNER - 0.01) or self.retreat(arm)
 
 
-class CloseBoxExpert(TabletopExpert):
-    """CloseBox: the cube out of the box into the bowl, then the lid's top edge pushed past upright."""
+class StackExpert(TabletopFeedback):
+    """Stack: pick the blue cube, carry it onto the yellow one, let go."""
+
+    def command(self, arm: str) -> Command:
+        blue, yellow = self._rs.task.cube("blue"), self._rs.task.cube("yellow")
+        goal = self.pos("yellow") + [0.0, 0.0, yellow.half + blue.half + STACK_GAP]
+        return self.pick_and_place("blue", goal, yellow.half) or self.retreat(arm)
+
+
+class CloseBoxExpert(TabletopFeedback):
+    """CloseBox: the cube out of the box into the bowl, then the lid closed (see the module docstring)."""
 
     carry_z = 0.30  # over the open lid's top edge (0.25 m above the table)
 
-    def phases(self) -> list[Phase]:
-        rs = self._rs
-        box, box_rot = rs.fixture_pose("box")
-        back = box_rot[:, 0]  # +x of the box: from the front wall towards the hinge
-        hinge = box + back * 0.096 + [0.0, 0.0, 0.063]
+    def command(self, arm: str) -> Command:
+        return self.pick_and_place("cube", self.bowl_goal(), BOWL_INNER - 0.01) or self.close_lid()
 
-        def behind():  # beyond the open lid's top edge, fingers just below it
-            return hinge + back * 0.10 + [0.0, 0.0, 0.15]
-
-        def high_behind():
-            return behind() + [0.0, 0.0, 0.08]
-
-        def push():  # towards the robot, through the lid's upright position
-            return hinge - back * 0.06 + [0.0, 0.0, 0.13]
-
-        def press():  # over the shut lid's middle
-            return hinge - back * 0.10 + [0.0, 0.0, 0.05]
-
-        return [*self.pick("cube"), *self.place(lambda: rs.fixture_pose("bowl")[0], 0.06),
-                Phase(high_behind, CLOSED, lambda e: e < 0.015),
-                Phase(behind, CLOSED, lambda e: e < 0.01),
-                Phase(push, CLOSED, lambda e: e < 0.01, speed=0.5),
-                Phase(press, CLOSED, lambda e: e < 0.01, max_steps=200)]
+    def close_lid(self) -> Command:
+        box, box_rot = self._rs.fixture_pose("box")
+        hinge = box + box_rot @ HINGE
+        down = self._r0["arm"]
+        q = self._rs.hinge_angle()
+        if q < LID_FALLS:  # falling shut (or shut): hold over its middle
+            return Command(hinge + box_rot @ PRESS, down, CLOSED)
+        hand = self.hand("arm")
+        normal = box_rot @ [math.sin(q), 0.0, math.cos(q)]  # out of the lid's top face: behind it while open
+        edge = hinge + box_rot @ [-LID_LENGTH * math.cos(q), 0.0, LID_LENGTH * math.sin(q)]
+        behind = hinge + box_rot @ BEHIND
+        if float((hand - hinge) @ normal) > 0.0:  # behind the lid: down behind it, then push it over
+            if hand[2] > behind[2] + 0.03:
+                return Command(behind, down, CLOSED)
+            return Command(hinge + box_rot @ PUSH, down, CLOSED, speed=0.5)
+        if hand[2] < edge[2] + OVER_EDGE - 0.02:  # in front of it and low: straight up first
+            return Command(np.array([hand[0], hand[1], edge[2] + OVER_EDGE]), down, CLOSED)
+        return Command(behind + [0.0, 0.0, edge[2] + OVER_EDGE - behind[2]], down, CLOSED)

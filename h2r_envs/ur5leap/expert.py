@@ -1,10 +1,12 @@
 """Scripted experts of the UR5e + LEAP hand replicas: arm waypoints through the OSC pose controller and
 hand postures.
 
-The arm follows the phase machinery of the UR5 gripper experts
-(:class:`h2r_envs.ur5gripper.expert.TabletopExpert`); each phase's "grip" is a hand posture (16 joint
-angles) that the hand's position servos track. Grasps are power grasps from above: the palm over the
-object, the fingers curling round it from one side and the thumb from the other (:data:`CLOSED`).
+The arm follows a list of phases (:class:`PhaseExpert`: end-effector waypoints through the OSC pose
+controller, each ended by a position tolerance, the hand coming to rest, or a step budget); each
+phase's "grip" is a hand posture (16 joint angles) that the hand's position servos track. Not yet
+memoryless, unlike the gripper replicas' experts (:mod:`h2r_envs.ur5gripper.expert`). Grasps are
+power grasps from above: the palm over the object, the fingers curling round it from one side and
+the thumb from the other (:data:`CLOSED`).
 StandCup turns the hand 90 degrees about its closing axis once the cup is lifted, so that the cup
 comes upright, base down; OpenBox lifts the lid's lip with the straight fingers from below and
 follows the lid round its hinge until it is past upright.
@@ -13,20 +15,90 @@ follows the lid round its hinge until it is past upright.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from h2r_envs.experts.base import Expert
 from h2r_envs.osc import from_rotvec, pose_action, rz, wrap, yaw
-from h2r_envs.ur5gripper.expert import Phase, TabletopExpert
 from h2r_envs.ur5leap.hand import OPEN_POSTURE, joint_targets
 
 #: Hand postures (rad), joint order as :data:`h2r_envs.ur5leap.hand.JOINTS`.
 APPROACH = np.array([0.2, 0.0, 0.1, 0.1] * 3 + [0.6, 0.0, 0.0, 0.0])
 CLOSED = np.array([1.0, 0.0, 1.0, 0.7] * 3 + [1.1, 0.9, 0.6, 0.4])
 FLAT = np.array([0.0, 0.0, 0.0, 0.0] * 3 + [0.0, 1.57, 0.0, 0.0])  # the thumb folded along the fingers
+#: How high (m) above the table the arm carries an object.
+CARRY_Z = 0.16
+#: Action scale while travelling (approaching and carrying use less than full speed).
+SPEED = 0.6
+#: The hand has stopped when its joints move less than this (rad) per step.
+GRIPPER_STILL = 0.002
 
 
-class LeapExpert(TabletopExpert):
+@dataclass
+class Phase:
+    """One phase: where the site goes, the hand posture, when it is done."""
+
+    target: Callable[[], np.ndarray]
+    grip: np.ndarray
+    done: Callable[[float], bool]
+    """Position error (m) -> done."""
+    min_steps: int = 0
+    max_steps: int = 120
+    speed: float = SPEED
+
+
+class PhaseExpert(Expert):
+    """The phase machinery: a subclass lists its phases in :meth:`phases`; each runs until its ``done``
+    (after ``min_steps``) or ``max_steps``. Not memoryless (its phase and step count are kept between
+    steps), so it cannot label states off its own path."""
+
+    version = "1"
+    #: This task's carrying height (m above the table).
+    carry_z = CARRY_Z
+
+    def reset(self, env) -> None:
+        super().reset(env)
+        self._rs = self.env.robosuite_env
+        self._table_z = float(self._rs.table_offset[2])
+        _, self._r0 = self.env.eef_pose()
+        self._rot = self._r0
+        self._phases = self.phases()
+        self._i, self._count = 0, 0
+        self._last_grip = None
+
+    def phases(self) -> list[Phase]:
+        raise NotImplementedError
+
+    def cube(self, name: str) -> np.ndarray:
+        return self._rs.cube_pos(name)
+
+    def gripper_still(self) -> bool:
+        q = np.array(self.env.agent_pos()[7:])  # the hand's joints
+        still = self._last_grip is not None and float(np.abs(q - self._last_grip).max()) < GRIPPER_STILL
+        self._last_grip = q
+        return still
+
+    def hand_action(self, grip) -> np.ndarray:
+        raise NotImplementedError
+
+    def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
+        pos, cur = self.env.eef_pose()
+        if self._count == 0:
+            self._hold = pos  # where the site was when the phase began (grip / release hold there)
+        phase = self._phases[min(self._i, len(self._phases) - 1)]
+        a, e, _ = pose_action(phase.target(), self._rot, 0.0, pos, cur)
+        a[:3] *= phase.speed
+        self._count += 1
+        if self._i < len(self._phases) - 1 and (
+                (phase.done(e) and self._count >= phase.min_steps) or self._count >= phase.max_steps):
+            self._i, self._count = self._i + 1, 0
+        return np.concatenate([a[:6], self.hand_action(phase.grip)]).astype(np.float32)
+
+
+class LeapExpert(PhaseExpert):
     """The gripper replicas' phases with hand postures; a subclass lists its phases."""
 
     #: Site height (m) above an object's origin when grasping it.

@@ -1,4 +1,5 @@
-"""The memoryless state-feedback experts of the replicas (h2r_envs/bimanual/feedback.py).
+"""The memoryless state-feedback experts of the replicas (h2r_envs/experts/feedback.py: the dual-arm
+suites and the UR5e + Robotiq one).
 
 What makes them imitable and able to label corrective data: the action is a function of the current
 state (an expert bound in the middle of an episode acts as one that ran from the start), and the
@@ -18,44 +19,64 @@ from h2r_envs.experts.base import run_expert
 from h2r_envs.specs import env_ids
 
 #: Replica tasks whose expert is a state-feedback one.
-FEEDBACK = env_ids("bimanual")
+FEEDBACK = [*env_ids("bimanual"), *env_ids("ur5gripper")]
 #: Those whose expert recovers from off its path (3 of 4 below). Not yet (measured at seeds 0-1, hands and
 #: nudges): PlaceToy 1 of 4 (the toy slips in the left hand and, carried to the handover, rests against
 #: the waiting right hand: the arms block each other), PlaceBowl 2 of 4 (a nudged bowl).
-RECOVERING = ["h2r/DualFranka-WeighSauce-v0", "h2r/DualFranka-SweepRubbish-v0", "h2r/DualUR5e-StackBlocks-v0"]
+RECOVERING = ["h2r/DualFranka-WeighSauce-v0", "h2r/DualFranka-SweepRubbish-v0", "h2r/DualUR5e-StackBlocks-v0",
+              *env_ids("ur5gripper")]
 #: Those whose expert still succeeds with DART noise 0.1 on every action dimension (seed 0). Not yet:
 #: WeighSauce, SweepRubbish, PlaceBowl (their grippers' hold command, 0, flips sign under the noise).
 NOISE_ROBUST = ["h2r/DualFranka-PlaceToy-v0", "h2r/DualUR5e-StackBlocks-v0"]
-#: The task whose recovery tests are in the default run.
-DEFAULT_RUN = "h2r/DualUR5e-StackBlocks-v0"
+#: The tasks whose recovery tests are in the default run.
+DEFAULT_RUN = ("h2r/DualUR5e-StackBlocks-v0", "h2r/UR5Gripper-PickCube-v0")
 #: The stated rate: of the episodes perturbed off the expert's path (20 seeds each way, ``slow``), at
 #: least this share still succeeds; the default suite's check: 3 of 4 (2 seeds each way).
 OFF_PATH_RATE = 0.8
+#: A perturbed episode may run this many times the task's steps.
+RECOVERY_BUDGET = 1.5
+
+
+def _movable(u) -> list[str]:
+    """The objects of a replica that can be pushed about."""
+    if hasattr(u._task, "parts"):
+        return [p.name for p in u._task.parts if not p.fixed]
+    return [c.name for c in u._task.cubes]
+
+
+def _push(u, name: str, by: np.ndarray, turn: float) -> None:
+    """Move object ``name`` horizontally by ``by`` and give it the yaw ``turn``."""
+    rs = u.robosuite_env
+    if hasattr(u._task, "parts"):
+        rs.place({name: (rs.part_pos(name) + np.r_[by, 0.0], turn)})
+    else:  # the tabletop scene places a cube by its base's centre
+        rs.place({name: (rs.cube_pos(name) + np.r_[by, -u._task.cube(name).half], turn)})
+    rs.sim.forward()
 
 
 def _perturbed(env_id: str, seed: int, mode: str) -> bool:
     """One episode of the expert with, at a step drawn from ``seed``, either 10 steps of uniformly random
-    arm motion (``hand``; the grippers do what the expert says) or the expert's own action while one movable part is pushed up to 3 cm and turned up to
-    0.3 rad (``nudge``). Returns its success."""
-    env = gym.make(env_id, obs_mode="state")
+    arm motion (``hand``; the grippers do what the expert says) or the expert's own action while one
+    movable part is pushed up to 3 cm and turned up to 0.3 rad (``nudge``; a held object is knocked out
+    of the hand). Returns its success within :data:`RECOVERY_BUDGET` times the task's steps (a dropped
+    object has to be picked again: a UR5 cube knocked out over the bowl takes ~70 steps more)."""
+    steps = int(RECOVERY_BUDGET * gym.spec(env_id).max_episode_steps)
+    env = gym.make(env_id, obs_mode="state", max_episode_steps=steps)
     expert = experts.make(env_id)
     rng = np.random.default_rng([seed, 7])
     obs, info = env.reset(seed=seed)
     expert.reset(env)
     at = int(rng.integers(10, 160))
     u = env.unwrapped
-    for t in range(env.spec.max_episode_steps):
+    for t in range(steps):
         a = expert(obs, info)
         if mode == "hand" and at <= t < at + 10:  # the hands pushed about; the grippers as the expert says
             arm = np.ones(a.shape, bool)
-            arm[[6, 13]] = False
+            arm[6::7] = False
             a = np.where(arm, rng.uniform(-1.0, 1.0, a.shape), a).astype(np.float32)
         if mode == "nudge" and t == at:
-            parts = [p for p in u._task.parts if not p.fixed]
-            p = parts[int(rng.integers(len(parts)))]
-            pos = u.robosuite_env.part_pos(p.name) + np.r_[rng.uniform(-0.03, 0.03, 2), 0.0]
-            u.robosuite_env.place({p.name: (pos, float(rng.uniform(-0.3, 0.3)))})
-            u.robosuite_env.sim.forward()
+            names = _movable(u)
+            _push(u, names[int(rng.integers(len(names)))], rng.uniform(-0.03, 0.03, 2), float(rng.uniform(-0.3, 0.3)))
         obs, _, _, _, info = env.step(a)
         if info["is_success"]:
             env.close()
@@ -81,10 +102,10 @@ def test_the_action_is_a_function_of_the_state(env_id):
     env.close()
 
 
-@pytest.mark.parametrize("env_id", [pytest.param(e, marks=() if e == DEFAULT_RUN else pytest.mark.slow) for e in RECOVERING])
+@pytest.mark.parametrize("env_id", [pytest.param(e, marks=() if e in DEFAULT_RUN else pytest.mark.slow) for e in RECOVERING])
 def test_the_expert_succeeds_from_off_its_path(env_id):
     """Perturbed hands and nudged objects: the expert recovers (3 of 4 here; the stated rate under ``slow``).
-    StackBlocks in the default run, the others under ``slow`` (a minute each)."""
+    StackBlocks and PickCube in the default run, the others under ``slow`` (a minute each)."""
     outcomes = [_perturbed(env_id, s, mode) for mode in ("hand", "nudge") for s in range(2)]
     assert sum(outcomes) >= 3, outcomes
 
@@ -97,7 +118,7 @@ def test_the_expert_succeeds_from_off_its_path_over_20_seeds(env_id, mode):
     assert np.mean(outcomes) >= OFF_PATH_RATE, outcomes
 
 
-@pytest.mark.parametrize("env_id", [pytest.param(e, marks=() if e == DEFAULT_RUN else pytest.mark.slow) for e in NOISE_ROBUST])
+@pytest.mark.parametrize("env_id", [pytest.param(e, marks=() if e in DEFAULT_RUN else pytest.mark.slow) for e in NOISE_ROBUST])
 def test_noisy_demos_still_succeed(env_id):
     """DART-style action noise (0.1, what corrective demos would use): the episode still succeeds."""
     env = gym.make(env_id, obs_mode="state")
