@@ -92,6 +92,12 @@ class StateFeedback(Expert):
     #: The arms, in the order of their parts of the action.
     arms: tuple[str, ...] = ()
     carry_z = CARRY_Z
+    #: The funnel's slope (height per m of horizontal error): steeper, the hand aligns over its point
+    #: before it comes down.
+    funnel_slope = SLOPE
+    #: How near (m) its grasp point a hand closes, how near it keeps closing once its fingers are shut,
+    #: and what closure counts as shut.
+    close_at, keep_closed, shut = CLOSE_AT, KEEP_CLOSED, SHUT
 
     def reset(self, env) -> None:
         super().reset(env)
@@ -126,12 +132,11 @@ class StateFeedback(Expert):
         return self.eef(arm)[0]
 
     # --- the rules -------------------------------------------------------------------------------------
-    @staticmethod
-    def _funnel(at: np.ndarray, hand: np.ndarray, top: float = HOVER) -> np.ndarray:
+    def _funnel(self, at: np.ndarray, hand: np.ndarray, top: float = HOVER) -> np.ndarray:
         """The target on the way down to ``at`` from ``hand`` (or what it holds): above it by the horizontal
-        error times :data:`SLOPE`, at most ``top``."""
+        error times :attr:`funnel_slope`, at most ``top``."""
         xy = float(np.linalg.norm(at[:2] - hand[:2]))
-        return at + [0.0, 0.0, float(np.clip((xy - FUNNEL_FLOOR) * SLOPE, 0.0, top))]
+        return at + [0.0, 0.0, float(np.clip((xy - FUNNEL_FLOOR) * self.funnel_slope, 0.0, top))]
 
     def approach(self, arm: str, at: np.ndarray, rot: np.ndarray, *, preshape: float = 0.0) -> Command:
         """Down the funnel to the grasp point ``at``; close there (see the module docstring). With
@@ -142,7 +147,7 @@ class StateFeedback(Expert):
         xy, dz = float(np.linalg.norm(err[:2])), abs(float(err[2]))
         turn = float(np.linalg.norm(rotvec(rot @ cur.T)))
         closure = self.closure(arm)
-        tol = KEEP_CLOSED if closure > preshape + SHUT else CLOSE_AT
+        tol = self.keep_closed if closure > preshape + self.shut else self.close_at
         if xy < tol and dz < tol and turn < TURN_OK:
             grip = CLOSED
         elif not preshape:
@@ -202,6 +207,11 @@ class StateFeedback(Expert):
     def command(self, arm: str) -> Command:
         raise NotImplementedError
 
+    def hand_action(self, arm: str, grip: float) -> np.ndarray:
+        """The gripper's part of ``arm``'s action for a command's ``grip`` (a two-finger gripper: the one
+        number itself)."""
+        return np.array([grip])
+
     # --- the loop -----------------------------------------------------------------------------------
     def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
         parts = []
@@ -211,5 +221,5 @@ class StateFeedback(Expert):
             a, _, _ = pose_action(c.target, c.rot, 0.0, pos, cur)
             a[:3] *= c.speed
             a[3:6] *= c.turn_speed
-            parts.append(np.concatenate([a[:6], [c.grip]]))
+            parts.append(np.concatenate([a[:6], self.hand_action(arm, c.grip)]))
         return np.concatenate(parts).astype(np.float32)

@@ -2,7 +2,8 @@
 
 Every step the expert reads where the cubes, the bowl, the box and its lid are and where its hand is,
 and acts from that alone -- no phases, no step counters: PickCube and Stack take the cube down a
-funnel, carry it over its goal and let go there, and go home once it is over the goal and let go (a
+funnel, close on it and lift it once the fingers have closed (not as soon as both pads touch), carry
+it over its goal and let go there, and go home once it is over the goal and let go (a
 dropped cube is simply picked again); CloseBox does the same with the cube in the box, then, once
 the cube is in the bowl, closes the lid from the lid's angle and the hand's side of it (get above and
 behind the lid's edge, come down behind it, push it past upright, hold over it while it falls shut).
@@ -16,11 +17,13 @@ import math
 
 import numpy as np
 
-from h2r_envs.experts.feedback import CLOSED, Command, StateFeedback
+from h2r_envs.experts.feedback import CLOSED, SLOW, Command, StateFeedback
 from h2r_envs.ur5gripper.tasks import BOWL_INNER
 
 #: Where a cube's centre goes over the bowl before it is let go (m above the table): 6 mm above the rim.
 BOWL_DROP_Z = 0.06
+#: The Robotiq's fingers close on a 4 cm cube at a closure of 0.55: the hand lifts past this.
+GRIPPED = 0.5
 #: A cube dropped onto the other one is let go this far (m) above resting on it.
 STACK_GAP = 0.003
 #: CloseBox: the lid's hinge relative to the box's origin, and the lid's length from the hinge to its
@@ -41,8 +44,13 @@ OVER_EDGE = 0.05
 class TabletopFeedback(StateFeedback):
     """The UR5e + Robotiq bound to the state-feedback rules: one arm, the task's cubes and fixtures."""
 
-    version = "2"  # 1: the phase machinery (waypoints, gripper timing by finger stillness)
+    # 1: the phase machinery (waypoints, gripper timing by finger stillness); 2: lifted as soon as both
+    # pads touched, funnel slope 4; 3: slope 4
+    version = "4"
     arms = ("arm",)
+    #: Aligned over the cube within a centimetre before it comes down (the DP ceiling at ``quick`` on
+    #: PickCube: 6/25 with a slope of 4 and an immediate lift, 9/25 with slope 4)
+    funnel_slope = 15.0
 
     def eef(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
         return self.env.eef_pose()
@@ -66,10 +74,15 @@ class TabletopFeedback(StateFeedback):
         return float(np.linalg.norm(c[:2] - goal[:2])) < radius and not self.holds("arm", name)
 
     def pick_and_place(self, name: str, goal: np.ndarray, radius: float) -> Command | None:
-        """Take ``name`` to ``goal`` (its centre there, then let go); ``None`` once it is let go over it."""
+        """Take ``name`` to ``goal`` (its centre there, then let go); ``None`` once it is let go over it.
+        The hand lifts once the fingers have closed on the cube (:data:`GRIPPED`), not as soon as both
+        pads touch it: until then it stays at the cube, closing (away from the goal: over it, it opens)."""
         if self.let_go_over(name, goal, radius):
             return None
         if self.holds("arm", name):
+            far = float(np.linalg.norm(self.pos(name)[:2] - goal[:2])) > radius  # (over the goal it opens)
+            if far and self.closure("arm") < GRIPPED:
+                return Command(self.pos(name), self._r_now("arm", self.eef("arm")[1]), CLOSED, SLOW)
             return self.carry("arm", name, goal)
         return self.approach("arm", self.pos(name), self._r0["arm"])
 

@@ -124,12 +124,21 @@ def scene_class():
             """Any gripper or hand geom touches the box lid."""
             return bool(self.check_contact(self.robots[0].gripper["right"], self.lid_geoms))
 
+        def touches(self, name: str) -> bool:
+            """Any gripper or hand geom touches the object."""
+            return bool(self.check_contact(self.robots[0].gripper["right"], self.cubes[name]))
+
+        def pinched(self, name: str) -> bool:
+            """robosuite's grasp check whatever the hand: both finger pads (for the LEAP hand: the thumb and
+            a finger) on the object."""
+            return check_grasp(self, self.robots[0].gripper["right"], self.cubes[name])
+
         def grasped(self, name: str) -> bool:
             """The gripper holds the object: robosuite's check (both fingers' pads on it) for a two-finger
             gripper; for a hand (``task.hand_grasp``), any hand geom on it with the object off the table."""
             gripper, obj = self.robots[0].gripper["right"], self.cubes[name]
             if self.task.hand_grasp:
                 return bool(self.check_contact(gripper, obj) and not self.check_contact(obj, self.table_geoms))
-            return check_grasp(self, gripper, obj)
+            return self.pinched(name)
 
     return TabletopScene

@@ -1,15 +1,21 @@
-"""Scripted experts of the UR5e + LEAP hand replicas: arm waypoints through the OSC pose controller and
-hand postures.
+"""Scripted experts of the UR5e + LEAP hand replicas.
 
-The arm follows a list of phases (:class:`PhaseExpert`: end-effector waypoints through the OSC pose
-controller, each ended by a position tolerance, the hand coming to rest, or a step budget); each
-phase's "grip" is a hand posture (16 joint angles) that the hand's position servos track. Not yet
-memoryless, unlike the gripper replicas' experts (:mod:`h2r_envs.ur5gripper.expert`). Grasps are
-power grasps from above: the palm over the object, the fingers curling round it from one side and
-the thumb from the other (:data:`CLOSED`).
-StandCup turns the hand 90 degrees about its closing axis once the cup is lifted, so that the cup
-comes upright, base down; OpenBox lifts the lid's lip with the straight fingers from below and
-follows the lid round its hinge until it is past upright.
+GraspChicken's is memoryless state feedback (:mod:`h2r_envs.experts.feedback`, bound to the one arm
+by :class:`h2r_envs.ur5gripper.expert.TabletopFeedback`; :class:`HandFeedback`): each step it reads
+the chicken, the bowl, the hand's pose and its finger joints, and acts from that alone -- no phases,
+no step counters, no waiting for the fingers to stop. A command's grip is a hand posture (16 joint
+angles) that the hand's position servos track, approached at most :data:`FINGER_STEP` a step: open
+(:data:`APPROACH`, a slightly curled open hand) or closed (:data:`CLOSED`, a power grasp: the fingers
+curl round the object from one side and the thumb from the other). The hand holds the chicken when it
+touches it with its fingers past :data:`FIRM` of the way to closed; only then does it lift it, carry
+it over the bowl and open.
+
+StandCup's and OpenBox's still follow a list of phases (:class:`PhaseExpert`: end-effector
+waypoints, each ended by a position tolerance, the hand coming to rest, or a step budget; not
+memoryless, so they cannot label states off their own path): StandCup turns the hand 90 degrees about
+its closing axis once the cup is lifted, so that the cup comes upright, base down; OpenBox lifts the
+lid's lip with the straight fingers from below and follows the lid round its hinge until it is past
+upright.
 """
 
 from __future__ import annotations
@@ -17,18 +23,128 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from h2r_envs.experts.base import Expert
-from h2r_envs.osc import from_rotvec, pose_action, rz, wrap, yaw
-from h2r_envs.ur5leap.hand import OPEN_POSTURE, joint_targets
+from h2r_envs.experts.feedback import CLOSED as CLOSE
+from h2r_envs.experts.feedback import FAST, HOVER, OPEN, SLOPE, SLOW, TURN_OK, Command
+from h2r_envs.osc import from_rotvec, pose_action, rotvec, rz, wrap, yaw
+from h2r_envs.ur5gripper.expert import TabletopFeedback
+from h2r_envs.ur5gripper.tasks import BOWL_INNER
+from h2r_envs.ur5leap.hand import joint_targets
 
 #: Hand postures (rad), joint order as :data:`h2r_envs.ur5leap.hand.JOINTS`.
 APPROACH = np.array([0.2, 0.0, 0.1, 0.1] * 3 + [0.6, 0.0, 0.0, 0.0])
 CLOSED = np.array([1.0, 0.0, 1.0, 0.7] * 3 + [1.1, 0.9, 0.6, 0.4])
 FLAT = np.array([0.0, 0.0, 0.0, 0.0] * 3 + [0.0, 1.57, 0.0, 0.0])  # the thumb folded along the fingers
+#: The fingers' flexion joints (index, middle, ring: mcp, pip, dip): how closed the hand is is read there.
+FLEXION = np.array([i * 4 + j for i in range(3) for j in (0, 2, 3)])
+#: The most (rad) a joint's target leads the joint.
+FINGER_STEP = 0.25
+#: The hand holds firmly once its flexion joints are this share of the way from open to closed.
+FIRM = 0.85
+#: GraspChicken: the chicken's origin over the bowl when it is let go (m above the table).
+CHICKEN_DROP_Z = 0.056
+
+
+def hand_references(env) -> tuple[np.ndarray, np.ndarray, int]:
+    """The hand's joint-target ranges (low, high; rad) and its body's id in ``env``'s model."""
+    rs = env.unwrapped.robosuite_env
+    g = rs.robots[0].part_controllers["right_gripper"]
+    return np.array(g.actuator_min), np.array(g.actuator_max), rs.sim.model.body_name2id("gripper0_right_leap_hand")
+
+
+class HandFeedback(TabletopFeedback):
+    """The UR5e + LEAP hand bound to the state-feedback rules; a subclass says what to do in :meth:`command`."""
+
+    version = "2"  # 1: phases (waypoints, each grasp ended when the fingers stopped moving)
+    funnel_slope = SLOPE
+    #: Site height (m) above an object's origin when grasping it.
+    grasp_dz = 0.07
+    #: The hand closes nearer its grasp point than a gripper (its knuckles flick a small object away
+    #: otherwise); the fingers push the object about while they close, so it keeps closing within a
+    #: wider distance, once they have begun to.
+    close_at, keep_closed, shut = 0.003, 0.08, 0.05
+    #: The posture of each grip command.
+    postures: ClassVar[dict[float, np.ndarray]] = {OPEN: APPROACH, CLOSE: CLOSED}
+
+    def reset(self, env) -> None:
+        self._lo, self._hi, self._hand = hand_references(env)
+        super().reset(env)
+        # the hand keeps the home pose's few degrees of tilt: the grasps were tuned with it (levelled,
+        # the ring finger's knuckle flicks the chicken away as the hand closes)
+        self._r0 = {"arm": self.home_pose("arm")[1]}
+        # where the straight fingers point, in the end-effector site's frame: a constant of the hand
+        # (rounded, so that an expert bound at any step reads the same bits)
+        _, cur = self.eef("arm")
+        self._fingers = np.round(cur.T @ self.hand_axes()[:, 0], 9)
+
+    def hand_axes(self) -> np.ndarray:
+        """The hand body's axes in the world: x along the straight fingers, z out of the palm."""
+        return np.array(self._rs.sim.data.body_xmat[self._hand]).reshape(3, 3)
+
+    def holds(self, arm: str, name: str) -> bool:
+        """The hand touches ``name`` with its fingers closed."""
+        return bool(self._rs.touches(name)) and self.closure(arm) > FIRM
+
+    def closure(self, arm: str) -> float:
+        q = np.asarray(self.env.agent_pos()[7:])[FLEXION]
+        return float(np.mean((q - APPROACH[FLEXION]) / (CLOSED[FLEXION] - APPROACH[FLEXION])))
+
+    def hand_action(self, arm: str, grip: float) -> np.ndarray:
+        """The grip's posture, approached at most :data:`FINGER_STEP` a step from where the joints are (a
+        jump to the closed posture swings the fingers fast enough to flick the chicken away)."""
+        q = np.asarray(self.env.agent_pos()[7:])
+        return joint_targets(q + np.clip(self.postures[grip] - q, -FINGER_STEP, FINGER_STEP), self._lo, self._hi)
+
+    def fingers_along(self, heading: float, period: float = math.pi, centre: float = 0.0) -> np.ndarray:
+        """The palm-down rotation whose fingers point along ``heading`` (rad, modulo ``period``): turned from
+        the home pose's fingers by the angle within ``period / 2`` of ``centre`` -- a task puts ``centre``
+        in the middle of its objects' headings, so that the turn never jumps by ``period`` within them."""
+        r0 = self._r0["arm"]
+        f = r0 @ self._fingers
+        return rz(wrap(heading - math.atan2(f[1], f[0]) - centre, period) + centre) @ r0
+
+    def grasp(self, name: str, at: np.ndarray, rot: np.ndarray) -> Command:
+        """Down the funnel onto ``at`` (the object's grasp point) with the hand at ``rot``, close there. The
+        fingers push the object about as they close: once they have begun to (a closure past
+        :attr:`shut`) they go on closing while it is within :attr:`keep_closed`, the hand staying where
+        it is; closed on nothing, they open."""
+        hand, cur = self.eef("arm")
+        point = at + [0.0, 0.0, self.grasp_dz]
+        err = point - hand
+        xy, dz = float(np.linalg.norm(err[:2])), abs(float(err[2]))
+        closure = self.closure("arm")
+        if closure > FIRM and not self._rs.touches(name):  # closed on nothing: open, then again
+            return Command(self._funnel(point, hand), rot, OPEN, SLOW)
+        if closure > self.shut and xy < self.keep_closed and dz < self.keep_closed:
+            return Command(hand, rot, CLOSE, SLOW)  # where it is: following the object would push it on
+        turn = float(np.linalg.norm(rotvec(rot @ cur.T)))
+        if xy < self.close_at and dz < self.close_at and turn < TURN_OK:
+            return Command(point, rot, CLOSE, SLOW)
+        return Command(self._funnel(point, hand), rot, OPEN, SLOW if xy < HOVER else FAST)
+
+
+class GraspChickenExpert(HandFeedback):
+    """GraspChicken: the fingers across the chicken's body, a power grasp, into the bowl, open."""
+
+    carry_z = 0.22
+
+    def command(self, arm: str) -> Command:
+        bowl = self._rs.fixture_pose("bowl")[0]
+        goal = np.array([bowl[0], bowl[1], self._table_z + CHICKEN_DROP_Z])
+        over = float(np.linalg.norm(self.pos("chicken")[:2] - goal[:2])) < BOWL_INNER - 0.01
+        holds = self.holds(arm, "chicken")
+        if over and not holds:  # let go over the bowl (or opening there)
+            return self.retreat(arm)
+        if holds:
+            return self.carry(arm, "chicken", goal)
+        across = yaw(self._rs.cube_rot("chicken")) + math.pi / 2  # it starts within 30 degrees of yaw 0
+        return self.grasp("chicken", self.pos("chicken"), self.fingers_along(across, centre=-math.pi / 2))
+
+
 #: How high (m) above the table the arm carries an object.
 CARRY_Z = 0.16
 #: Action scale while travelling (approaching and carrying use less than full speed).
@@ -105,10 +221,7 @@ class LeapExpert(PhaseExpert):
     grasp_dz = 0.07
 
     def reset(self, env) -> None:
-        rs = env.unwrapped.robosuite_env
-        g = rs.robots[0].part_controllers["right_gripper"]
-        self._lo, self._hi = np.array(g.actuator_min), np.array(g.actuator_max)
-        self._hand = rs.sim.model.body_name2id("gripper0_right_leap_hand")
+        self._lo, self._hi, self._hand = hand_references(env)
         super().reset(env)
 
     def hand_x(self) -> np.ndarray:
@@ -149,28 +262,6 @@ class LeapExpert(PhaseExpert):
 
     def hand_action(self, grip) -> np.ndarray:
         return joint_targets(grip, self._lo, self._hi)  # a phase's grip is a hand posture
-
-
-class GraspChickenExpert(LeapExpert):
-    """GraspChicken: fingers across the chicken's body, a power grasp, into the bowl, open."""
-
-    carry_z = 0.22
-
-    def phases(self) -> list[Phase]:
-        rs = self._rs
-        heading = lambda: yaw(rs.cube_rot("chicken")) + math.pi / 2  # across its body
-
-        def over_bowl():
-            return np.array([*rs.fixture_pose("bowl")[0][:2], self._table_z + self.carry_z])
-
-        def in_bowl():
-            return np.array([*rs.fixture_pose("bowl")[0][:2], self._table_z + 0.11])
-
-        return [*self.grasp("chicken", heading),
-                Phase(over_bowl, CLOSED, lambda e: e < 0.01),
-                Phase(in_bowl, CLOSED, lambda e: e < 0.008, speed=0.4),
-                Phase(lambda: self._hold, OPEN_POSTURE, lambda e: self.gripper_still(), min_steps=6, max_steps=30),
-                Phase(over_bowl, OPEN_POSTURE, lambda e: e < 0.02)]
 
 
 class StandCupExpert(LeapExpert):

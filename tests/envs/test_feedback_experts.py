@@ -18,13 +18,15 @@ from h2r_envs.bimanual.layout import ARMS
 from h2r_envs.experts.base import run_expert
 from h2r_envs.specs import env_ids
 
+#: The UR5e + Robotiq replicas.
+UR5_GRIPPER = ["h2r/UR5Gripper-PickCube-v0", "h2r/UR5Gripper-Stack-v0", "h2r/UR5Gripper-CloseBox-v0"]
 #: Replica tasks whose expert is a state-feedback one.
-FEEDBACK = [*env_ids("bimanual"), *env_ids("ur5gripper")]
+FEEDBACK = [*env_ids("bimanual"), *UR5_GRIPPER, "h2r/UR5Leap-GraspChicken-v0"]
 #: Those whose expert recovers from off its path (3 of 4 below). Not yet (measured at seeds 0-1, hands and
 #: nudges): PlaceToy 1 of 4 (the toy slips in the left hand and, carried to the handover, rests against
 #: the waiting right hand: the arms block each other), PlaceBowl 2 of 4 (a nudged bowl).
 RECOVERING = ["h2r/DualFranka-WeighSauce-v0", "h2r/DualFranka-SweepRubbish-v0", "h2r/DualUR5e-StackBlocks-v0",
-              *env_ids("ur5gripper")]
+              *UR5_GRIPPER, "h2r/UR5Leap-GraspChicken-v0"]
 #: Those whose expert still succeeds with DART noise 0.1 on every action dimension (seed 0). Not yet:
 #: WeighSauce, SweepRubbish, PlaceBowl (their grippers' hold command, 0, flips sign under the noise).
 NOISE_ROBUST = ["h2r/DualFranka-PlaceToy-v0", "h2r/DualUR5e-StackBlocks-v0"]
@@ -71,8 +73,8 @@ def _perturbed(env_id: str, seed: int, mode: str) -> bool:
     for t in range(steps):
         a = expert(obs, info)
         if mode == "hand" and at <= t < at + 10:  # the hands pushed about; the grippers as the expert says
-            arm = np.ones(a.shape, bool)
-            arm[6::7] = False
+            per = a.size // len(expert.arms)  # each arm's 6 pose dimensions, then its gripper's or hand's
+            arm = (np.arange(a.size) % per) < 6
             a = np.where(arm, rng.uniform(-1.0, 1.0, a.shape), a).astype(np.float32)
         if mode == "nudge" and t == at:
             names = _movable(u)
@@ -169,6 +171,9 @@ def test_new_experts_and_states_key_new_demos_and_results_only():
 
     assert experts.versions("h2r/DualUR5e-StackBlocks-v0") == {"expert": "StackBlocksExpert/2", "state": "2"}
     assert experts.versions("h2r/CortexBench-Assembly-v0") == {"expert": "MetaWorldExpert/1"}
+    assert experts.versions("h2r/UR5Gripper-PickCube-v0") == {"expert": "PickCubeExpert/4", "state": "2"}
+    assert experts.versions("h2r/UR5Leap-GraspChicken-v0") == {"expert": "GraspChickenExpert/2"}
+    assert experts.versions("h2r/UR5Leap-StandCup-v0") == {"expert": "StandCupExpert/1"}
     store = DemoStore.__new__(DemoStore)
     meta = store.expert_meta("h2r/DualUR5e-StackBlocks-v0", cameras=("front",), image_size=96)
     assert meta["expert"] == "StackBlocksExpert/2" and meta["state_version"] == "2"
