@@ -23,8 +23,10 @@ The pieces an arm's rule is built from (:class:`StateFeedback`):
 Actions come from :func:`h2r_envs.osc.pose_action` (position error / 2 cm, rotation error / 0.2 rad)
 scaled by a speed that falls near the object. What the rules read of a robot (its hand's pose, what
 it holds, how closed its fingers are, where it starts) comes through a few hooks that each robot's
-family binds to its env: the dual-arm replicas (:mod:`h2r_envs.bimanual.feedback`) and the single
-UR5e + Robotiq (:mod:`h2r_envs.ur5gripper.expert`).
+family binds to its env: the dual-arm replicas (:mod:`h2r_envs.bimanual.feedback`), the single
+UR5e + Robotiq (:mod:`h2r_envs.ur5gripper.expert`) and the UR5e + LEAP hand
+(:mod:`h2r_envs.ur5leap.expert`, GraspChicken). A family sets its own tolerances and funnel slope
+(:attr:`StateFeedback.funnel_slope`, :attr:`~StateFeedback.close_at`, ...).
 """
 
 from __future__ import annotations
@@ -40,7 +42,8 @@ from h2r_envs.osc import pose_action, rotvec, rz, wrap, yaw
 OPEN, CLOSED = -1.0, 1.0
 #: Height (m) above the table at which held objects travel.
 CARRY_Z = 0.18
-#: The funnel's most height (m) above a grasp or drop point, and its slope (height per m of horizontal error).
+#: The funnel's most height (m) above a grasp or drop point, and its default slope (height per m of
+#: horizontal error).
 HOVER, SLOPE = 0.10, 4.0
 #: Horizontal error (m) under which the funnel's height is zero.
 FUNNEL_FLOOR = 0.003

@@ -2,9 +2,9 @@
 
 Every step the expert reads where the cubes, the bowl, the box and its lid are and where its hand is,
 and acts from that alone -- no phases, no step counters: PickCube and Stack take the cube down a
-funnel, close on it and lift it once the fingers have closed (not as soon as both pads touch), carry
-it over its goal and let go there, and go home once it is over the goal and let go (a
-dropped cube is simply picked again); CloseBox does the same with the cube in the box, then, once
+steep funnel (lined up over it before the hand descends), close on it and lift it once the fingers
+have closed (not as soon as both pads touch), carry it over its goal and let go there, and go home
+once it is over the goal and let go (a dropped cube is simply picked again); CloseBox does the same with the cube in the box, then, once
 the cube is in the bowl, closes the lid from the lid's angle and the hand's side of it (get above and
 behind the lid's edge, come down behind it, push it past upright, hold over it while it falls shut).
 The hand keeps its home heading: the Robotiq opens to 85 mm, wider than a cube's diagonal (57 mm),
@@ -44,12 +44,12 @@ OVER_EDGE = 0.05
 class TabletopFeedback(StateFeedback):
     """The UR5e + Robotiq bound to the state-feedback rules: one arm, the task's cubes and fixtures."""
 
-    # 1: the phase machinery (waypoints, gripper timing by finger stillness); 2: lifted as soon as both
-    # pads touched, funnel slope 4; 3: slope 4
+    # 1: the phase machinery (waypoints, gripper timing by finger stillness); 2: funnel slope 4, lifted as
+    # soon as both pads touched; 3: slope 4, lifted once the fingers had closed on the cube
     version = "4"
     arms = ("arm",)
-    #: Aligned over the cube within a centimetre before it comes down (the DP ceiling at ``quick`` on
-    #: PickCube: 6/25 with a slope of 4 and an immediate lift, 9/25 with slope 4)
+    #: Lined up over the cube within about a centimetre before it comes down (the DP ceiling at ``quick``
+    #: on PickCube: 6/25 with version 2, 10/25 with 3, 16/25 with this; docs/VALIDITY.md)
     funnel_slope = 15.0
 
     def eef(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
