@@ -86,9 +86,10 @@ class TabletopFeedback(StateFeedback):
             return self.carry("arm", name, goal)
         return self.approach("arm", self.pos(name), self._r0["arm"])
 
-    def bowl_goal(self) -> np.ndarray:
+    def bowl_goal(self, drop_z: float = BOWL_DROP_Z) -> np.ndarray:
+        """Over the bowl's middle, ``drop_z`` above the table: where an object's origin is let go."""
         bowl = self._rs.fixture_pose("bowl")[0]
-        return np.array([bowl[0], bowl[1], self._table_z + BOWL_DROP_Z])
+        return np.array([bowl[0], bowl[1], self._table_z + drop_z])
 
 
 class PickCubeExpert(TabletopFeedback):

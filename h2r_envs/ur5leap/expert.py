@@ -133,13 +133,10 @@ class GraspChickenExpert(HandFeedback):
     carry_z = 0.22
 
     def command(self, arm: str) -> Command:
-        bowl = self._rs.fixture_pose("bowl")[0]
-        goal = np.array([bowl[0], bowl[1], self._table_z + CHICKEN_DROP_Z])
-        over = float(np.linalg.norm(self.pos("chicken")[:2] - goal[:2])) < BOWL_INNER - 0.01
-        holds = self.holds(arm, "chicken")
-        if over and not holds:  # let go over the bowl (or opening there)
+        goal = self.bowl_goal(CHICKEN_DROP_Z)
+        if self.let_go_over("chicken", goal, BOWL_INNER - 0.01):  # (or opening there)
             return self.retreat(arm)
-        if holds:
+        if self.holds(arm, "chicken"):
             return self.carry(arm, "chicken", goal)
         across = yaw(self._rs.cube_rot("chicken")) + math.pi / 2  # it starts within 30 degrees of yaw 0
         return self.grasp("chicken", self.pos("chicken"), self.fingers_along(across, centre=-math.pi / 2))
