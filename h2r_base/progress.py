@@ -54,6 +54,7 @@ class LogProgress(plain_tqdm):
         super().__init__(*args, **kwargs)
         self._stop = threading.Event()
         if not self.disable:
+            _OPEN_BARS.append(self)
             threading.Thread(target=self._heartbeat, name="progress-heartbeat", daemon=True).start()
 
     def _heartbeat(self) -> None:
@@ -62,11 +63,15 @@ class LogProgress(plain_tqdm):
         poll = LOG_INTERVAL_S / 10  # a look every 3 s: the log is never quiet for more than an interval
         while not self._stop.wait(poll):
             if time.monotonic() - _LAST_LINE[0] >= LOG_INTERVAL_S - poll:
-                self._beating = True
-                try:
-                    self.refresh()
-                finally:
-                    self._beating = False
+                self.beat()
+
+    def beat(self) -> None:
+        """Write the bar's line now, moved or not (the log has been quiet for an interval)."""
+        self._beating = True
+        try:
+            self.refresh()
+        finally:
+            self._beating = False
 
     def display(self, msg: str | None = None, pos: int | None = None) -> bool:
         # a line per interval whatever asks for it (set_postfix refreshes at every step), the heartbeat's,
@@ -85,6 +90,8 @@ class LogProgress(plain_tqdm):
     def close(self) -> None:
         if hasattr(self, "_stop"):
             self._stop.set()
+        if self in _OPEN_BARS:
+            _OPEN_BARS.remove(self)
         self._closing = True
         super().close()
 
@@ -107,13 +114,16 @@ def progress_bar(iterable: Iterable | None = None, *, enabled: bool = True, **kw
 #: The label of the last bar a log was given: what the run heartbeat says it is past.
 _LAST_BAR = ["start"]
 _RUN_HEARTBEAT: list[threading.Event] = []
+#: The log bars not closed yet, newest last: the run heartbeat lets the newest speak for itself.
+_OPEN_BARS: list[LogProgress] = []
 
 
 def start_run_heartbeat(stream=None) -> threading.Event | None:
     """In a log (stderr not a terminal), one line whenever the log has been quiet for an interval, bars
-    or none: ``[progress] still running, after demos h2r/…: 2:31 elapsed``. The bars' own heartbeat
-    covers a slow step inside a bar; this covers the phases between bars (checks, loading, starting
-    workers), so a log never stays quiet for longer than :data:`LOG_INTERVAL_S`. One
+    or none: while a bar is open, that bar's line (``[progress] train dp …: 3/20 epoch [01:02<…]``, as
+    its own heartbeat writes it over a slow step); between bars (checks, loading, starting workers)
+    ``[progress] still running, after demos h2r/…: 2:31 elapsed`` -- so a log never stays quiet for
+    longer than :data:`LOG_INTERVAL_S`. One
     at a time (:func:`stop_run_heartbeat` ends it); returns the event that stops it, or ``None``
     (nothing started) on a terminal or when one runs already."""
     if (stream or sys.stderr).isatty() or _RUN_HEARTBEAT:
@@ -125,6 +135,12 @@ def start_run_heartbeat(stream=None) -> threading.Event | None:
         while not stop.wait(poll):
             now = time.monotonic()
             if now - _LAST_LINE[0] >= LOG_INTERVAL_S - poll:  # as a bar's heartbeat: whichever looks first speaks
+                if _OPEN_BARS:  # inside a bar: its own line says what is running and how far it is
+                    try:
+                        _OPEN_BARS[-1].beat()
+                        continue
+                    except (IndexError, OSError, ValueError):  # closed meanwhile, or its stream is gone
+                        pass
                 _LAST_LINE[0] = now
                 elapsed = int(now - start)
                 out = stream or sys.stderr  # looked up each time: whatever stderr is now

@@ -126,3 +126,27 @@ def test_the_run_heartbeat_speaks_between_bars_and_not_over_them(monkeypatch):
     assert again is not None
     progress.stop_run_heartbeat()
     assert again.is_set()
+
+
+def test_inside_an_open_bar_the_run_heartbeat_writes_that_bar(monkeypatch, capsys):
+    """A slow training epoch: the quiet log gets the open bar's own line (what runs, how far), not "after
+    <the bar>", which would read as if it had finished; once the bar is closed, "after" is true."""
+    monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.2)
+    monkeypatch.setattr(progress, "_RUN_HEARTBEAT", [])
+    monkeypatch.setattr(progress, "_OPEN_BARS", [])
+    monkeypatch.setattr(progress.sys.stderr, "isatty", lambda: False, raising=False)
+    stop = progress.start_run_heartbeat()
+    assert stop is not None
+    bar = progress.progress_bar(total=3, desc="train dp X", unit="epoch")
+    time.sleep(0.7)
+    bar.update(1)
+    time.sleep(0.5)
+    bar.close()
+    inside = capsys.readouterr().err.splitlines()
+    time.sleep(0.7)
+    stop.set()
+    after = capsys.readouterr().err.splitlines()
+    progress.stop_run_heartbeat()
+    assert inside and all(line.startswith("[progress] train dp X: ") for line in inside), inside
+    assert any(line.startswith("[progress] train dp X: 1/3 epoch") for line in inside), inside
+    assert after and all(line.startswith("[progress] still running, after train dp X: ") for line in after), after
