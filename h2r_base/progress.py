@@ -46,7 +46,9 @@ class LogProgress(plain_tqdm):
     """A bar for a log: each display is one line ending in a newline (see the module's docstring)."""
 
     def __init__(self, *args: Any, **kwargs: Any):
-        kwargs.update(file=_NoBareBreaks(sys.stderr), mininterval=LOG_INTERVAL_S, delay=LOG_INTERVAL_S,
+        # miniters=1: tqdm's dynamic miniters grow on slow iterations (epochs), and an iterating bar adds
+        # its steps to ``n`` only every miniters steps -- a heartbeat line then showed 8/20 epochs at 18
+        kwargs.update(file=_NoBareBreaks(sys.stderr), mininterval=LOG_INTERVAL_S, delay=LOG_INTERVAL_S, miniters=1,
                       maxinterval=max(LOG_INTERVAL_S, 10.0), ascii=True, dynamic_ncols=False, leave=True,
                       bar_format="{desc}: {n_fmt}/{total_fmt} {unit} [{elapsed}<{remaining}, {rate_fmt}{postfix}]")
         self._shown_n: float | None = None

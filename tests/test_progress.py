@@ -150,3 +150,16 @@ def test_inside_an_open_bar_the_run_heartbeat_writes_that_bar(monkeypatch, capsy
     assert inside and all(line.startswith("[progress] train dp X: ") for line in inside), inside
     assert any(line.startswith("[progress] train dp X: 1/3 epoch") for line in inside), inside
     assert after and all(line.startswith("[progress] still running, after train dp X: ") for line in after), after
+
+
+def test_an_iterating_bar_counts_every_slow_step_at_once(monkeypatch, capsys):
+    """Epochs longer than the interval after a fast start (tqdm's dynamic miniters would have grown): the
+    bar's ``n`` -- what every line shows -- is up to date at each step, not a few steps behind."""
+    monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.2)
+    monkeypatch.setattr(progress, "_OPEN_BARS", [])
+    lag = []
+    bar = progress.progress_bar(range(20), desc="train", unit="epoch")
+    for i in bar:
+        lag.append(i - bar.n)
+        time.sleep(0.04 if i < 10 else 0.3)
+    assert lag[12:] == [0] * 8, lag
