@@ -134,7 +134,6 @@ def test_inside_an_open_bar_the_run_heartbeat_writes_that_bar(monkeypatch, capsy
     monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.2)
     monkeypatch.setattr(progress, "_RUN_HEARTBEAT", [])
     monkeypatch.setattr(progress, "_OPEN_BARS", [])
-    monkeypatch.setattr(progress.sys.stderr, "isatty", lambda: False, raising=False)
     stop = progress.start_run_heartbeat()
     assert stop is not None
     bar = progress.progress_bar(total=3, desc="train dp X", unit="epoch")
