@@ -227,6 +227,24 @@ class H2REnv(gym.Env):
         """
         return self._complete_info(self._sim_evaluate())
 
+    def snapshot(self) -> Any:
+        """The simulator's state now, for :meth:`restore` to return to (an expert's look-ahead plans).
+
+        Raises:
+            NotImplementedError: the suite cannot save its state (the robosuite-based suites can).
+        """
+        raise NotImplementedError(f"{type(self).__name__} cannot save and restore its simulator state")
+
+    def restore(self, snapshot: Any) -> None:
+        """Return to a :meth:`snapshot` of this env's current episode: the steps from there are the ones
+        that followed it."""
+        raise NotImplementedError(f"{type(self).__name__} cannot save and restore its simulator state")
+
+    def simulate(self, action: np.ndarray) -> dict[str, Any]:
+        """One step of the simulator without an observation (nothing rendered) and past any time limit;
+        its ``info``. For look-ahead between :meth:`snapshot` and :meth:`restore`, not for episodes."""
+        return self._complete_info(self._sim_step(self._checked(action))[2])
+
     # --- the Gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
@@ -236,6 +254,10 @@ class H2REnv(gym.Env):
         return self._observation(), self.evaluate_state()
 
     def step(self, action):
+        reward, truncated, info = self._sim_step(self._checked(action))
+        return self._observation(), reward, False, truncated, self._complete_info(info)
+
+    def _checked(self, action) -> np.ndarray:
         a = np.asarray(action)
         if a.dtype.kind not in "fiub":
             raise InvalidActionError(f"action must be real numbers, got dtype {a.dtype}")
@@ -245,8 +267,7 @@ class H2REnv(gym.Env):
         values = a.tolist()  # math.isfinite on a short list is ~4x cheaper than np.isfinite(a).all()
         if not all(map(math.isfinite, values)):
             raise InvalidActionError(f"action has non-finite entries: {values}")
-        reward, truncated, info = self._sim_step(a)
-        return self._observation(), reward, False, truncated, self._complete_info(info)
+        return a
 
     def render(self):
         if self.render_mode == "rgb_array":

@@ -43,7 +43,9 @@ class SceneLighting:
     """Applies the ``lighting`` modes to a MuJoCo model, always starting from its shipped lights."""
 
     def __init__(self, model: Any, data: Any):
-        self._model, self._data = model, data
+        self._model = model
+        #: The ``MjData`` whose world-frame lights it updates (an env that swaps its data rebinds it).
+        self.data = data
         self._diffuse = model.light_diffuse.copy()
         self._specular = model.light_specular.copy()
         self._dir = model.light_dir.copy()
@@ -66,4 +68,4 @@ class SceneLighting:
         # World-frame light poses (data.light_xpos / light_xdir) are derived by mj_camlight.
         import mujoco
 
-        mujoco.mj_camlight(m, self._data)
+        mujoco.mj_camlight(m, self.data)

@@ -12,7 +12,9 @@ the episode file; :class:`DemoSet` the one writer of an entry's index (recording
 go through it). Each episode file holds, for ``T`` steps,
 ``pixels/<camera>`` uint8 ``(T, S, S, 3)`` (the observation *before* each action), ``agent_pos``
 ``(T, n)``, ``state`` ``(T, d)``, ``actions`` ``(T, a)``, ``rewards`` ``(T,)``, ``success`` ``(T,)``
-(``info["is_success"]`` after each action), ``subgoals`` ``(T, k)`` and ``physics_warnings`` ``(T,)``.
+(``info["is_success"]`` after each action), ``subgoals`` ``(T, k)`` and ``physics_warnings`` ``(T,)``;
+demos recorded with expert plans also ``plans`` ``(T, P, a)`` (the expert's noise-free next ``P``
+actions from each step's state, NaN past a plan's end: :func:`h2r_envs.experts.base.expert_plan`).
 """
 
 from __future__ import annotations
@@ -52,6 +54,7 @@ class Episode:
     subgoal_names: tuple[str, ...]
     physics_warnings: np.ndarray
     sha256: str = ""
+    plans: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.actions)
@@ -74,6 +77,8 @@ class Episode:
             physics_warnings=self.physics_warnings,
             seed=np.array(self.seed, dtype=np.int64),
         )
+        if self.plans is not None:
+            out["plans"] = self.plans
         return out
 
     @classmethod
@@ -107,6 +112,7 @@ class Episode:
                 subgoal_names=tuple(str(s) for s in z["subgoal_names"]),
                 physics_warnings=z["physics_warnings"],
                 sha256=sha256,
+                plans=z["plans"] if "plans" in z.files else None,
             )
 
 
@@ -237,15 +243,18 @@ class DemoStore:
         return DemoSet.open(self.directory(meta), meta, seeds)
 
     def expert_meta(self, env_id: str, *, cameras: tuple[str, ...], image_size: int, lighting: str = "default",
-                    env_options: dict[str, Any] | None = None, action_noise: float = 0.0) -> dict[str, Any]:
-        """The key of the entry :meth:`record` fills with these settings (env options and a non-zero
-        action noise are part of it)."""
+                    env_options: dict[str, Any] | None = None, action_noise: float = 0.0,
+                    plan_steps: int = 0) -> dict[str, Any]:
+        """The key of the entry :meth:`record` fills with these settings (env options, a non-zero
+        action noise and expert plans are part of it)."""
         from h2r_envs import experts
 
         made = experts.versions(env_id)
         extra: dict[str, Any] = {"env_options": dict(env_options)} if env_options else {}
         if action_noise:
             extra["action_noise"] = float(action_noise)
+        if plan_steps:
+            extra["plan_steps"] = int(plan_steps)
         if "state" in made:
             extra["state_version"] = made["state"]
         return self.meta(env_id, tuple(cameras), image_size, lighting, made["expert"], **extra)
@@ -268,13 +277,15 @@ class DemoStore:
         progress: bool = True,
         workers: int = 1,
         action_noise: float = 0.0,
+        plan_steps: int = 0,
     ) -> tuple[DemoSet, int]:
         """Record (or reuse) expert demos for ``seeds``.
 
         ``env_options`` (env constructor options beyond cameras, size and lighting, such as an action
         mode) are part of the entry's key, and so is ``action_noise`` when it is not 0 (noise on the
         executed actions, the expert's actions kept as labels: see
-        :func:`h2r_envs.experts.run_expert`). ``workers > 1`` records the missing episodes in that many
+        :func:`h2r_envs.experts.run_expert`), and so is ``plan_steps`` when it is not 0 (each step also
+        keeps the expert's plan of that many actions). ``workers > 1`` records the missing episodes in that many
         spawned processes (each with its own env and GL context); the files are the same.
 
         Returns:
@@ -286,7 +297,7 @@ class DemoStore:
 
         expert = experts.make(env_id)
         meta = self.expert_meta(env_id, cameras=cameras, image_size=image_size, lighting=lighting,
-                                env_options=env_options, action_noise=action_noise)
+                                env_options=env_options, action_noise=action_noise, plan_steps=plan_steps)
         directory = self.directory(meta)
         with file_lock(directory.with_name(f".{directory.name}.lock"), "another process is recording these demos"):
             demo_set = self.open(meta, list(seeds))
@@ -303,12 +314,13 @@ class DemoStore:
                 try:
                     if workers > 1 and len(missing) > 1:
                         expert_steps = _record_in_workers(demo_set, env_id, kwargs, missing, min(workers, len(missing)), bar,
-                                                          action_noise)
+                                                          action_noise, plan_steps)
                     else:
                         env = gym.make(env_id, **kwargs)
                         try:
                             for seed in missing:
-                                episode = record_episode(env, expert, seed, action_noise=action_noise)
+                                episode = record_episode(env, expert, seed, action_noise=action_noise,
+                                                         plan_steps=plan_steps)
                                 expert_steps += len(episode)
                                 demo_set.write(seed, episode)
                                 bar.update(1)
@@ -353,20 +365,21 @@ _EXPERTS: dict[str, Any] = {}
 """A recording worker's experts, made once per process and env id."""
 
 
-def _record_job(env, env_id: str, seed: int, path: str, action_noise: float) -> tuple[int, str, int, bool]:
+def _record_job(env, env_id: str, seed: int, path: str, action_noise: float,
+                plan_steps: int = 0) -> tuple[int, str, int, bool]:
     """In an env worker (:class:`h2r_eval.envpool.WorkerEnvs` job): record seed ``seed`` into the file
     ``path``; returns what the index keeps."""
     from h2r_envs import experts
 
     if env_id not in _EXPERTS:
         _EXPERTS[env_id] = experts.make(env_id)
-    episode = record_episode(env, _EXPERTS[env_id], seed, action_noise=action_noise)
+    episode = record_episode(env, _EXPERTS[env_id], seed, action_noise=action_noise, plan_steps=plan_steps)
     atomic_save_npz(Path(path), episode.arrays())
     return seed, file_sha256(Path(path)), len(episode), episode.succeeded
 
 
 def _record_in_workers(demo_set: DemoSet, env_id: str, kwargs: dict[str, Any], seeds: list[int], workers: int,
-                       bar, action_noise: float = 0.0) -> int:
+                       bar, action_noise: float = 0.0, plan_steps: int = 0) -> int:
     """Record ``seeds`` in ``workers`` env worker processes (the evaluation's pool, one env each); this
     process indexes each file as it lands. Interrupted (Ctrl-C, an error), it starts no further seed and
     stops the workers at once; the episodes indexed so far stay."""
@@ -376,7 +389,7 @@ def _record_in_workers(demo_set: DemoSet, env_id: str, kwargs: dict[str, Any], s
     pool = WorkerEnvs(env_id, kwargs, workers, workers, job=_record_job)
     finished = False
     try:
-        jobs = ((env_id, seed, str(demo_set.episode_path(seed)), action_noise) for seed in seeds)
+        jobs = ((env_id, seed, str(demo_set.episode_path(seed)), action_noise, plan_steps) for seed in seeds)
         for seed, sha, length, success in pool.imap_unordered(jobs):
             demo_set.add_to_index(seed, sha, length, success)
             steps += length
@@ -387,7 +400,7 @@ def _record_in_workers(demo_set: DemoSet, env_id: str, kwargs: dict[str, Any], s
     return steps
 
 
-def record_episode(env, expert, seed: int, *, action_noise: float = 0.0, policy=None) -> Episode:
+def record_episode(env, expert, seed: int, *, action_noise: float = 0.0, policy=None, plan_steps: int = 0) -> Episode:
     """One expert episode from ``reset(seed=seed)`` (see :func:`h2r_envs.experts.run_expert`; with
     ``policy``, the policy's actions run and the expert's are the labels).
 
@@ -396,9 +409,9 @@ def record_episode(env, expert, seed: int, *, action_noise: float = 0.0, policy=
     """
     cams = env.unwrapped.cameras if env.unwrapped.obs_mode != "state" else ()
     frames: dict[str, list[np.ndarray]] = {c: [] for c in cams}
-    agent_pos, states, actions, rewards, success, subgoals, warnings = [], [], [], [], [], [], []
+    agent_pos, states, actions, rewards, success, subgoals, warnings, plans = [], [], [], [], [], [], [], []
     names = env.unwrapped.task_spec.subgoals
-    for step in run_expert(env, expert, seed, action_noise=action_noise, policy=policy):
+    for step in run_expert(env, expert, seed, action_noise=action_noise, policy=policy, plan_steps=plan_steps):
         for c in cams:
             frames[c].append(step.obs["pixels"][c])
         agent_pos.append(step.agent_pos)
@@ -408,6 +421,8 @@ def record_episode(env, expert, seed: int, *, action_noise: float = 0.0, policy=
         success.append(step.info["is_success"])
         subgoals.append([step.info["subgoals"][n] for n in names])
         warnings.append(step.info["physics_warnings"])
+        if step.plan is not None:
+            plans.append(step.plan)
     return Episode(
         seed=seed,
         pixels={c: np.stack(v) for c, v in frames.items()},
@@ -419,4 +434,5 @@ def record_episode(env, expert, seed: int, *, action_noise: float = 0.0, policy=
         subgoals=np.asarray(subgoals, bool).reshape(len(actions), len(names)),
         subgoal_names=names,
         physics_warnings=np.asarray(warnings, np.int32),
+        plans=np.stack(plans) if plans else None,
     )

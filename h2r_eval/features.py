@@ -96,7 +96,8 @@ class FeatureCache:
 
     def demo_features(self, encoder: Encoder, demo_set: DemoSet, cameras: tuple[str, ...], seeds: list[int],
                       *, output: str = "pooled", progress: bool = True) -> list[dict[str, Any]]:
-        """Per episode ``{"agent_pos", "actions"}`` plus the encoder's outputs.
+        """Per episode ``{"agent_pos", "actions"}`` (and ``"plans"`` where the demos have them) plus the
+        encoder's outputs.
 
         ``output="pooled"``: ``"features"`` ``(T, C*D)``, the cameras concatenated. ``output="tokens"``:
         ``"tokens"`` ``{camera: (T, N, D)}``.
@@ -110,6 +111,8 @@ class FeatureCache:
             ep = demo_set.episode(seed)
             per_cam = {cam: self.episode_features(encoder, ep, cam, image_size, output) for cam in views}
             item: dict[str, Any] = {"agent_pos": ep.agent_pos, "actions": ep.actions}
+            if ep.plans is not None:
+                item["plans"] = ep.plans
             if output == "tokens":
                 item["tokens"] = per_cam
             else:

@@ -298,7 +298,7 @@ class Run:
             demos, expert_steps = r.demo_store.record(
                 plan.spec.env_id, plan.demo_seeds, cameras=plan.cameras, image_size=plan.preset.image_size,
                 lighting=r.demo_lighting, env_options=r.env_options, progress=r.progress, workers=r.workers,
-                action_noise=plan.preset.demo_action_noise)
+                action_noise=plan.preset.demo_action_noise, plan_steps=plan.preset.demo_plan_steps)
         else:
             from h2r_eval.importers import importer
 
@@ -311,6 +311,11 @@ class Run:
         if not good:
             made_by = f"the expert of {plan.spec.env_id}" if source is None else f"{r.demos} (first {len(plan.demo_seeds)})"
             raise ConfigError(f"{made_by}: none of the demos succeeded; nothing to train on")
+        if len(good) < len(plan.demo_seeds):
+            hint = (" -- fewer than half: with demo_action_noise, the noise may be too large for the expert"
+                    if 2 * len(good) < len(plan.demo_seeds) and plan.preset.demo_action_noise else "")
+            print(f"[h2r-eval] {plan.spec.env_id}: {len(good)} of {len(plan.demo_seeds)} demos succeeded; the policy "
+                  f"trains on those{hint}", file=sys.stderr, flush=True)
         self.record.count(expert_steps=expert_steps)
         self.record.data["fingerprints"].setdefault("demos", {})[plan.spec.env_id] = demos.fingerprint
         self.record.data["fingerprints"].setdefault("demo_keys", {})[plan.spec.env_id] = demos.directory.name
@@ -324,7 +329,8 @@ class Run:
         before = cache.frames_encoded
         if reads == "pixels":  # the encoder runs inside the policy
             episodes = [{"pixels": {c: ep.pixels[c] for c in plan.cameras}, "agent_pos": ep.agent_pos,
-                         "actions": ep.actions} for ep in map(demos.episode, seeds)]
+                         "actions": ep.actions, **({} if ep.plans is None else {"plans": ep.plans})}
+                        for ep in map(demos.episode, seeds)]
         else:
             episodes = cache.demo_features(self.encoder, demos, plan.cameras, seeds,
                                            output="tokens" if reads == "tokens" else "pooled",

@@ -47,6 +47,10 @@ class Preset:
     """Standard deviation of Gaussian noise on the actions the expert's demos execute, in the action's
     ``[-1, 1]`` units; the demos keep the expert's own actions as labels, so they show it correcting
     states off its path (0: the plain expert)."""
+    demo_plan_steps: int = 0
+    """With a value > 1, each demo step also keeps the expert's noise-free plan of that many actions
+    from its state, and DP / ACT learn their action chunks from those plans instead of the demo's next
+    labels (with ``demo_action_noise``: corrective chunks; the expert must label any state). 0: off."""
     pinned: Mapping[str, Any] = field(default_factory=dict)
     """Fields set for one run (``--preset-option``, :meth:`with_fields`): they win over every task's overrides."""
     family_training: Mapping[str, Mapping[str, Any]] = field(default_factory=dict, compare=False)
@@ -56,7 +60,7 @@ class Preset:
     def as_dict(self) -> dict:
         out = asdict(self)
         # left out when unset: run ids stay what they were
-        for key, unset in (("cameras", None), ("pinned", {}), ("demo_action_noise", 0.0)):
+        for key, unset in (("cameras", None), ("pinned", {}), ("demo_action_noise", 0.0), ("demo_plan_steps", 0)):
             if out[key] == unset:
                 del out[key]
         del out["family_training"]
@@ -75,7 +79,7 @@ class Preset:
         Raises:
             UnknownNameError: a field that cannot be pinned (with the closest that can).
             ConfigError: a value that is not a positive integer (or null, where the field allows it;
-                ``demo_action_noise``: a number >= 0).
+                ``demo_action_noise``: a number >= 0; ``demo_plan_steps``: an integer >= 2).
         """
         if not values:
             return self
@@ -88,6 +92,9 @@ class Preset:
                     raise ConfigError(f"preset option {key} must be a number >= 0, got {value!r}")
                 values[key] = float(value)
                 continue
+            if key == "demo_plan_steps" and not (isinstance(value, int) and not isinstance(value, bool) and value >= 2):
+                raise ConfigError(f"preset option {key} must be an integer >= 2 (a plan of at least two actions), "
+                                  f"got {value!r}")
             nullable = key in ("encoder_input_size", "max_episode_steps")
             if not ((isinstance(value, int) and not isinstance(value, bool) and value > 0)
                     or (value is None and nullable)):
@@ -130,7 +137,7 @@ class Preset:
 #: The fields ``--preset-option`` may set (policy settings go through ``--option``, cameras and seeds
 #: through their own flags).
 PINNABLE = ("n_demos", "n_eval_episodes", "image_size", "encoder_input_size", "max_episode_steps", "n_envs",
-            "demo_action_noise")
+            "demo_action_noise", "demo_plan_steps")
 
 PRESETS: dict[str, Preset] = {
     # CortexBench's protocol (the policies' defaults are CortexBench's BC: 100 epochs, batch 256):

@@ -118,7 +118,7 @@ def _demo_set(spec: TaskSpec, preset, cameras, env_options, encode: bool, progre
     store = DemoStore()
     n = preset.n_demos
     kwargs = {"cameras": cameras, "image_size": preset.image_size, "env_options": env_options,
-              "action_noise": preset.demo_action_noise}
+              "action_noise": preset.demo_action_noise, "plan_steps": preset.demo_plan_steps}
     if encode:
         return store.record(spec.env_id, list(range(n)), progress=progress, **kwargs)[0]
     found = store.find(store.expert_meta(spec.env_id, **kwargs))

@@ -11,6 +11,7 @@ locked version), not deep in a rollout.
 from __future__ import annotations
 
 import contextlib
+import copy
 import logging
 import sys
 from typing import Any
@@ -109,6 +110,62 @@ def soft_reset(rs, seed: int) -> dict[str, Any]:
         for gripper in robot.gripper.values():
             gripper.current_action = np.zeros_like(gripper.current_action)
     return obs
+
+
+def sim_snapshot(rs) -> tuple:
+    """Everything a robosuite env's next steps depend on: all of MuJoCo's ``MjData`` (the integration
+    state, and the positions derived from the substep before the last, which robosuite's observations
+    and the next step's warm start read) and robosuite's own bookkeeping: its step count and
+    clock, each gripper's integrated command, and each observable's last sample and sampling clock
+    (observables sample within a control step, so the observation lags the state by up to a
+    substep), and every part controller's values: goals, and the kinematics it caches between
+    updates (its ``new_update`` flag decides whether the next step calls ``sim.forward`` first, which
+    moves MuJoCo's warm start)."""
+    state = copy.copy(raw_model_data(rs)[1])  # MjData's copy: every array, the derived ones and contacts too
+    grippers = [[np.array(g.current_action) for g in robot.gripper.values()] for robot in rs.robots]
+    observables = {name: tuple(_copy(getattr(o, a)) for a in _OBSERVABLE_STATE) for name, o in rs._observables.items()}
+    cache = {k: _copy(v) for k, v in rs._obs_cache.items()}
+    controllers = [{k: _copy(v) for k, v in vars(c).items() if _is_value(v)} for c in _controllers(rs)]
+    return state, rs.timestep, rs.cur_time, rs.done, grippers, observables, cache, controllers
+
+
+def sim_restore(rs, snapshot: tuple) -> dict[str, Any]:
+    """Put a robosuite env back where :func:`sim_snapshot` found it; returns robosuite's observations
+    as they were then.
+
+    The env gets a copy of the saved ``MjData`` (MuJoCo's Python API has no in-place copy), so whoever
+    holds the old one (our cameras, lights) must take :func:`raw_model_data` again; robosuite's own
+    parts reach it through ``rs.sim.data`` every time."""
+    state, rs.timestep, rs.cur_time, rs.done, grippers, observables, cache, controllers = snapshot
+    rs.sim.data._data = copy.copy(state)
+    for controller, saved_values in zip(_controllers(rs), controllers):
+        for k, v in saved_values.items():
+            setattr(controller, k, _copy(v))
+    for robot, saved in zip(rs.robots, grippers):
+        for gripper, action in zip(robot.gripper.values(), saved):
+            gripper.current_action = np.array(action)
+    for name, values in observables.items():
+        for attr, value in zip(_OBSERVABLE_STATE, values):
+            setattr(rs._observables[name], attr, _copy(value))
+    rs._obs_cache = {k: _copy(v) for k, v in cache.items()}
+    return rs._get_observations()
+
+
+#: What a robosuite ``Observable`` carries from one sample to the next.
+_OBSERVABLE_STATE = ("_current_observed_value", "_time_since_last_sample", "_current_delay", "_sampled")
+
+
+def _copy(value):
+    return np.array(value) if isinstance(value, np.ndarray) else value
+
+
+def _is_value(value) -> bool:
+    return value is None or isinstance(value, (np.ndarray, np.generic, bool, int, float, str))
+
+
+def _controllers(rs) -> list:
+    """Every part controller of every robot (arms and grippers), in a fixed order."""
+    return [c for robot in rs.robots for c in robot.composite_controller.part_controllers.values()]
 
 
 class SceneHooks:

@@ -26,6 +26,8 @@ from h2r_envs.robosuite.adapter import (
     quiet_robosuite,
     raw_model_data,
     seeded_global_numpy,
+    sim_restore,
+    sim_snapshot,
     soft_reset,
 )
 
@@ -88,6 +90,14 @@ class RobosuiteEnv(H2REnv):
         self._step_robosuite(action)
         info = self._sim_evaluate()
         return float(info["is_success"]), False, info
+
+    def snapshot(self) -> Any:
+        return sim_snapshot(self._rs)
+
+    def restore(self, snapshot: Any) -> None:
+        self._obs = sim_restore(self._rs, snapshot)
+        self._model, self._data = raw_model_data(self._rs)
+        self._scene_lighting.data = self._data
 
     def _render_camera(self, camera: str) -> np.ndarray:
         return self._cameras.render(self._data, self.mujoco_cameras.get(camera, camera))

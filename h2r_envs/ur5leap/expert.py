@@ -56,6 +56,11 @@ def hand_references(env) -> tuple[np.ndarray, np.ndarray, int]:
     return np.array(g.actuator_min), np.array(g.actuator_max), rs.sim.model.body_name2id("gripper0_right_leap_hand")
 
 
+def hand_frame(rs, hand: int) -> np.ndarray:
+    """The hand body's axes in the world (columns): x along the straight fingers, z out of the palm."""
+    return np.array(rs.sim.data.body_xmat[hand]).reshape(3, 3)
+
+
 class HandFeedback(TabletopFeedback):
     """The UR5e + LEAP hand bound to the state-feedback rules; a subclass says what to do in :meth:`command`."""
 
@@ -83,7 +88,7 @@ class HandFeedback(TabletopFeedback):
 
     def hand_axes(self) -> np.ndarray:
         """The hand body's axes in the world: x along the straight fingers, z out of the palm."""
-        return np.array(self._rs.sim.data.body_xmat[self._hand]).reshape(3, 3)
+        return hand_frame(self._rs, self._hand)
 
     def holds(self, arm: str, name: str) -> bool:
         """The hand touches ``name`` with its fingers closed."""
@@ -223,7 +228,7 @@ class LeapExpert(PhaseExpert):
 
     def hand_x(self) -> np.ndarray:
         """The world direction the straight fingers point in."""
-        return np.array(self._rs.sim.data.body_xmat[self._hand]).reshape(3, 3)[:, 0]
+        return hand_frame(self._rs, self._hand)[:, 0]
 
     def turn_fingers_to(self, heading: float) -> np.ndarray:
         """The gripper-down rotation with the fingers pointing along ``heading`` (rad, modulo pi)."""
@@ -233,7 +238,7 @@ class LeapExpert(PhaseExpert):
 
     def hand_z(self) -> np.ndarray:
         """The world direction out of the palm."""
-        return np.array(self._rs.sim.data.body_xmat[self._hand]).reshape(3, 3)[:, 2]
+        return hand_frame(self._rs, self._hand)[:, 2]
 
     def grasp_point(self, name: str) -> np.ndarray:
         """Where on the object the hand closes (its origin; a subclass may shift it)."""

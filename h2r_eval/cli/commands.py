@@ -263,7 +263,8 @@ def cmd_demos(args) -> int:
         cams = tuple(args.cameras) if args.cameras else spec.default_cameras
         demo_set, steps = store.record(spec.env_id, list(range(args.n or task_preset.n_demos)), cameras=cams,
                                        image_size=task_preset.image_size, progress=not args.no_progress,
-                                       workers=workers(args), action_noise=task_preset.demo_action_noise)
+                                       workers=workers(args), action_noise=task_preset.demo_action_noise,
+                                       plan_steps=task_preset.demo_plan_steps)
         ok = len(demo_set.successful_seeds())
         print(f"{spec.env_id}: {len(demo_set.seeds)} demos ({ok} successful), {steps} new expert steps, {demo_set.directory}")
         if args.demos_command == "export":

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from h2r_envs import experts
+from h2r_envs.bimanual.env import BimanualEnv
 from h2r_envs.bimanual.layout import ARMS
 from h2r_envs.experts.base import run_expert
 from h2r_envs.specs import env_ids
@@ -44,7 +45,7 @@ RECOVERY_BUDGET = 1.5
 
 def _movable(u) -> list[str]:
     """The objects of a replica that can be pushed about."""
-    if hasattr(u._task, "parts"):
+    if isinstance(u, BimanualEnv):
         return [p.name for p in u._task.parts if not p.fixed]
     return [c.name for c in u._task.cubes]
 
@@ -52,7 +53,7 @@ def _movable(u) -> list[str]:
 def _push(u, name: str, by: np.ndarray, turn: float) -> None:
     """Move object ``name`` horizontally by ``by`` and give it the yaw ``turn``."""
     rs = u.robosuite_env
-    if hasattr(u._task, "parts"):
+    if isinstance(u, BimanualEnv):
         rs.place({name: (rs.part_pos(name) + np.r_[by, 0.0], turn)})
     else:  # the tabletop scene places a cube by its base's centre
         rs.place({name: (rs.cube_pos(name) + np.r_[by, -u._task.cube(name).half], turn)})

@@ -36,6 +36,8 @@ def test_pinned_fields_win_over_the_tasks_overrides_and_name_the_preset():
     ({"image_size": True}, ConfigError, "positive integer, got True"),
     ({"demo_action_noise": -0.1}, ConfigError, "demo_action_noise must be a number >= 0, got -0.1"),
     ({"demo_action_noise": "0.1"}, ConfigError, "demo_action_noise must be a number >= 0, got '0.1'"),
+    ({"demo_plan_steps": 1}, ConfigError, "demo_plan_steps must be an integer >= 2 .*got 1"),
+    ({"demo_plan_steps": 15.0}, ConfigError, "demo_plan_steps must be an integer >= 2 .*got 15.0"),
 ])
 def test_bad_preset_options_are_refused(fields, error, needle):
     with pytest.raises(error, match=needle):
@@ -79,3 +81,20 @@ def test_demo_action_noise_is_off_unless_pinned_and_recorded_only_when_set():
     task = noisy.for_task(square)
     assert task.demo_action_noise == 0.1 and task.as_dict()["demo_action_noise"] == 0.1 and task.n_demos == 50
     assert quick.with_fields(demo_action_noise=0).for_task(square).demo_action_noise == 0.0
+    assert "demo_plan_steps" not in quick.for_task(square).as_dict()
+    planned = quick.with_fields(demo_action_noise=0.1, demo_plan_steps=15)
+    assert planned.name == "quick+demo_action_noise=0.1+demo_plan_steps=15"
+    assert planned.for_task(square).as_dict()["demo_plan_steps"] == 15
+
+
+def test_a_run_says_how_many_demos_succeeded(tmp_path, capsys):
+    """Noise that breaks the expert shows in the run's log, not only in the cell's ``demos_used``."""
+    results = tmp_path / "results"
+    assert main(["--encoder", "oracle-state", "--suite", "cortexbench", "--tasks", "Assembly", "--preset", "smoke",
+                 "--preset-option", "n_eval_episodes=1", "--preset-option", "n_demos=4",
+                 "--preset-option", "demo_action_noise=0.3", "--results", str(results), "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert ("h2r/CortexBench-Assembly-v0: 1 of 4 demos succeeded; the policy trains on those -- fewer than half: "
+            "with demo_action_noise, the noise may be too large for the expert") in err
+    (path,) = (results / "runs").glob("*.json")
+    assert json.loads(path.read_text())["results"]["h2r/CortexBench-Assembly-v0"]["0"]["demos_used"] == 1
