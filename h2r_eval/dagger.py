@@ -18,7 +18,9 @@ features are cached like the demos'. The rollouts run in this process with the p
 and the demos' lighting and env options; an encoder that reads no pixels rolls out in state mode and
 its episodes hold no frames. The round count is part of the run's configuration (``dagger_rounds``)
 and of the report's protocol column, so such cells never share a result file or a table row with
-plain-demo cells.
+plain-demo cells. With the preset's ``demo_plan_steps`` the rounds' episodes carry the expert's plan
+from every state the policy visits, as the demos do: a chunked policy's labels along the policy's
+path would otherwise answer deviations it has not made yet.
 """
 
 from __future__ import annotations
@@ -131,7 +133,7 @@ def label_episodes(job: Run, plan: TaskPlan, actor: Actor, entry: DemoSet, seeds
             actor.seed_episodes([0], [s])
             with torch.random.fork_rng(devices=[]), torch.no_grad():
                 torch.manual_seed(s)
-                episode = record_episode(env, expert, s, policy=policy)
+                episode = record_episode(env, expert, s, policy=policy, plan_steps=plan.preset.demo_plan_steps)
             entry.write(s, episode, train_seed=train_seed)
             steps += len(episode)
             bar.update(1)

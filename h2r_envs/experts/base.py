@@ -68,20 +68,20 @@ NOISE_STREAM = 0x4E015E
 
 
 def expert_plan(env: gym.Env, expert: Expert, action: np.ndarray, info: dict[str, Any], steps: int) -> np.ndarray:
-    """What ``expert`` would do from the env's current state for ``steps`` steps, without noise: its
-    ``action`` now, then its action at each state that follows, float32 ``(steps, a)``; NaN rows after
-    a success or a simulator warning end the plan. The env is put back where it was (its
-    :meth:`~h2r_envs.core.H2REnv.snapshot`), nothing is rendered and the time limit does not apply.
-    The expert must label any state (it is asked about states it never saw; it reads the env, not
-    the observation)."""
+    """What ``expert`` would do from the env's current state (whose ``info`` is given) for ``steps``
+    steps, without noise: its ``action`` now, then its action at each state that follows, float32
+    ``(steps, a)``; NaN rows after a success or a new simulator warning end the plan. The env is put
+    back where it was (its :meth:`~h2r_envs.core.H2REnv.snapshot`), nothing is rendered and the time
+    limit does not apply. The expert must label any state (it is asked about states it never saw; it
+    reads the env, not the observation)."""
     base = env.unwrapped
     plan: np.ndarray = np.full((steps, len(action)), np.nan, np.float32)
     plan[0] = action
-    saved = base.snapshot()
+    saved, warnings = base.snapshot(), info["physics_warnings"]  # counted since the reset
     try:
         for k in range(1, steps):
             info = base.simulate(plan[k - 1])
-            if info["is_success"] or info["physics_warnings"] > 0:
+            if info["is_success"] or info["physics_warnings"] > warnings:
                 break
             plan[k] = np.asarray(expert(None, info), np.float32)
     finally:

@@ -118,3 +118,16 @@ def test_chunk_windows_come_from_the_plans():
     lerobot = plain.batch(np.array([t]))
     np.testing.assert_array_equal(lerobot["action"][0].numpy(), actions[[3, 4, 5, 5, 5]])
     assert lerobot["action_is_pad"][0].tolist() == [False, False, False, True, True]
+
+
+def test_a_dagger_episode_carries_the_experts_plans_from_the_policys_states(env):
+    """``policy`` runs (DAgger's rounds): each visited state gets the expert's label and its plan from
+    there, and the episode is the one without plans."""
+    def policy(obs, state):
+        return np.full(env.action_space.shape, 0.3, np.float32)
+
+    plain = record_episode(env, experts.make(ENV), 1, policy=policy)
+    planned = record_episode(env, experts.make(ENV), 1, policy=policy, plan_steps=STEPS)
+    np.testing.assert_array_equal(planned.state, plain.state)
+    np.testing.assert_array_equal(planned.plans[:, 0], plain.actions)
+    assert np.isfinite(planned.plans[: len(plain) - STEPS]).all()
