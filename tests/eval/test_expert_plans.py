@@ -131,3 +131,19 @@ def test_a_dagger_episode_carries_the_experts_plans_from_the_policys_states(env)
     np.testing.assert_array_equal(planned.state, plain.state)
     np.testing.assert_array_equal(planned.plans[:, 0], plain.actions)
     assert np.isfinite(planned.plans[: len(plain) - STEPS]).all()
+
+
+def test_frames_after_a_restore_are_the_snapshots():
+    """The cameras draw the restored state (the env rebinds them to the restored simulator data)."""
+    env = gym.make(ENV, image_size=48)
+    base = env.unwrapped
+    obs, _ = env.reset(seed=0)
+    saved = base.snapshot()
+    for a in np.random.default_rng(1).uniform(-1, 1, (10, *env.action_space.shape)).astype(np.float32):
+        base.simulate(a)
+    moved = base.render_pixels()
+    base.restore(saved)
+    for cam, frame in base.render_pixels().items():
+        assert not np.array_equal(moved[cam], frame)
+        np.testing.assert_array_equal(frame, obs["pixels"][cam])
+    env.close()
