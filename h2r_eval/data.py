@@ -63,6 +63,14 @@ class Episode:
     def succeeded(self) -> bool:
         return bool(self.success.any())
 
+    def training_labels(self) -> dict[str, np.ndarray]:
+        """What a policy trains on beside its inputs: ``agent_pos``, ``actions`` and, where recorded,
+        the expert's ``plans``."""
+        out = {"agent_pos": self.agent_pos, "actions": self.actions}
+        if self.plans is not None:
+            out["plans"] = self.plans
+        return out
+
     def arrays(self) -> dict[str, np.ndarray]:
         """The arrays written to the episode file."""
         out = {f"pixels/{c}": v for c, v in self.pixels.items()}

@@ -110,9 +110,7 @@ class FeatureCache:
         for seed in progress_bar(seeds, desc=f"features {encoder.name}", unit="ep", enabled=progress):
             ep = demo_set.episode(seed)
             per_cam = {cam: self.episode_features(encoder, ep, cam, image_size, output) for cam in views}
-            item: dict[str, Any] = {"agent_pos": ep.agent_pos, "actions": ep.actions}
-            if ep.plans is not None:
-                item["plans"] = ep.plans
+            item: dict[str, Any] = ep.training_labels()
             if output == "tokens":
                 item["tokens"] = per_cam
             else:

@@ -328,8 +328,7 @@ class Run:
         cache, reads = self.request.feature_cache, plan.policy_config.reads
         before = cache.frames_encoded
         if reads == "pixels":  # the encoder runs inside the policy
-            episodes = [{"pixels": {c: ep.pixels[c] for c in plan.cameras}, "agent_pos": ep.agent_pos,
-                         "actions": ep.actions, **({} if ep.plans is None else {"plans": ep.plans})}
+            episodes = [{"pixels": {c: ep.pixels[c] for c in plan.cameras}, **ep.training_labels()}
                         for ep in map(demos.episode, seeds)]
         else:
             episodes = cache.demo_features(self.encoder, demos, plan.cameras, seeds,
