@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 # A private $H2R_HOME from the first import, so that collection (e.g. parametrising over encoders.names())
 # never sees the user's own cards in ~/.cache/h2r/cards; the session fixture below gives the tests theirs.
 os.environ["H2R_HOME"] = tempfile.mkdtemp(prefix="h2r_collect_")
+atexit.register(shutil.rmtree, os.environ["H2R_HOME"], ignore_errors=True)
 for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ.setdefault(_var, "2")
 # `--workers auto` runs the envs in one process per torch thread; the suite runs them in-process (spawning

@@ -115,12 +115,14 @@ def test_expert_solves_the_first_seeds(env_id, seeds):
         env.close()
 
 
-def test_sb3_ppo_trains_through_the_flat_wrapper():
+def test_sb3_ppo_trains_through_the_flat_wrapper(tmp_path):
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import configure
 
     env = FlatDictObservation(gym.make(IDS[0], image_size=64))
     try:
         model = PPO("MultiInputPolicy", env, n_steps=128, batch_size=64, n_epochs=1, seed=0, device="cpu", verbose=0)
+        model.set_logger(configure(str(tmp_path), []))  # SB3's default logger leaves a dir in /tmp per run
         before = [p.detach().clone() for p in model.policy.parameters()]
         model.learn(total_timesteps=256)
         assert model.num_timesteps == 256
