@@ -32,7 +32,8 @@ class UR5LeapEnv(UR5GripperEnv):
     # The task-frame state (the gripper replicas') measured worse here at quick, DP: GraspChicken 13/25 ->
     # 4/25, StandCup 16/25 -> 6/25 (docs/VALIDITY.md): the hand experts' phases end when the fingers
     # stop moving, which only the proprio-state's finger velocities show. GraspChicken's memoryless expert
-    # (no stillness gate) did not change that: 11/25 -> 2/25, p 0.012. Kept until one is not worse.
+    # (no stillness gate) did not change that: 11/25 -> 2/25, p 0.012. Kept until one is not worse (with
+    # the memoryless StandCup and OpenBox experts, expert version 2, not measured yet).
     state_version = "1"
     task_frame_state = False
 

@@ -1,36 +1,39 @@
-"""Scripted experts of the UR5e + LEAP hand replicas.
+"""Scripted experts of the UR5e + LEAP hand replicas, as memoryless state feedback
+(:mod:`h2r_envs.experts.feedback`, bound to the one arm by
+:class:`h2r_envs.ur5gripper.expert.TabletopFeedback`; :class:`HandFeedback`).
 
-GraspChicken's is memoryless state feedback (:mod:`h2r_envs.experts.feedback`, bound to the one arm
-by :class:`h2r_envs.ur5gripper.expert.TabletopFeedback`; :class:`HandFeedback`): each step it reads
-the chicken, the bowl, the hand's pose and its finger joints, and acts from that alone -- no phases,
-no step counters, no waiting for the fingers to stop. A command's grip is a hand posture (16 joint
-angles) that the hand's position servos track, approached at most :data:`FINGER_STEP` a step: open
-(:data:`APPROACH`, a slightly curled open hand) or closed (:data:`CLOSED`, a power grasp: the fingers
-curl round the object from one side and the thumb from the other). The hand holds the chicken when it
-touches it with its fingers past :data:`FIRM` of the way to closed; only then does it lift it, carry
-it over the bowl and open.
+Each step the expert reads the object, the hand's pose and its finger joints, and acts from that
+alone -- no phases, no step counters, no waiting for the fingers to stop. A command's grip is a hand
+posture (16 joint angles) that the hand's position servos track, approached at most
+:data:`FINGER_STEP` a step: open (:data:`APPROACH`, a slightly curled open hand) or closed
+(:data:`CLOSED`, a power grasp: the fingers curl round the object from one side and the thumb from
+the other). The hand holds an object when it touches it with its fingers past :data:`FIRM` of the
+way to closed; only then does it lift it.
 
-StandCup's and OpenBox's still follow a list of phases (:class:`PhaseExpert`: end-effector
-waypoints, each ended by a position tolerance, the hand coming to rest, or a step budget; not
-memoryless, so they cannot label states off their own path): StandCup turns the hand 90 degrees about
-its closing axis once the cup is lifted, so that the cup comes upright, base down; OpenBox lifts the
-lid's lip with the straight fingers from below and follows the lid round its hinge until it is past
-upright.
+* GraspChicken: down onto the chicken with the fingers across its body, close, carry it over the
+  bowl, open.
+* StandCup: down onto the lying cup across its axis (a little towards its rim), close, lift it off
+  the table; turn the hand by the cup's current tilt (the smallest rotation that takes its axis
+  upright), slowly, over where it is (kept within :data:`CUP_SET_LO` .. :data:`CUP_SET_HI`, in easy
+  reach); lower it onto its base and open once it rests there or the wrist reaches the table
+  (:data:`WRIST_CLEAR`); open on the spot, then draw the hand away from the cup and go home. A cup
+  held along the wrong axis (knocked in the hand) is dropped and picked again.
+* OpenBox: the straight fingers (:data:`FLAT`) come down in front of the shut lid's lip and below it,
+  move in under it, then follow the lid round its hinge, :data:`LEAD` ahead of it, until it falls
+  open. Which of the three it does is read from where the middle fingertip is in the lid's frame.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import ClassVar
 
+import mujoco
 import numpy as np
 
-from h2r_envs.experts.base import Expert
 from h2r_envs.experts.feedback import CLOSED as CLOSE
 from h2r_envs.experts.feedback import FAST, HOVER, OPEN, SLOPE, SLOW, TURN_OK, Command
-from h2r_envs.osc import from_rotvec, pose_action, rotvec, rz, wrap, yaw
+from h2r_envs.osc import from_rotvec, rotvec, rz, wrap, yaw
 from h2r_envs.ur5gripper.expert import TabletopFeedback
 from h2r_envs.ur5gripper.tasks import BOWL_INNER
 from h2r_envs.ur5leap.hand import joint_targets
@@ -47,6 +50,31 @@ FINGER_STEP = 0.25
 FIRM = 0.85
 #: GraspChicken: the chicken's origin over the bowl when it is let go (m above the table).
 CHICKEN_DROP_Z = 0.056
+#: StandCup: held, the cup is turned at the height it was lifted to while tilted more than
+#: :data:`CUP_TILTED` (rad), and lowered once within :data:`CUP_TURNED`; it is let go within
+#: :data:`CUP_TURNED` of upright, its base within :data:`CUP_SET_DOWN` (m) of the table. Let go and
+#: within :data:`CUP_TILTED`, it counts as stood up.
+CUP_TURNED, CUP_TILTED, CUP_SET_DOWN = 0.15, 0.3, 0.006
+#: StandCup: lying, the cup is lifted this high (m above the table) before the hand turns it.
+CUP_LIFTED = 0.10
+#: StandCup: the share of a full-speed turn the hand turns the cup at (a fast turn flings it about).
+CUP_TURN_SPEED = 0.3
+#: StandCup: where the cup is turned and set down (world x, y; m): the region it starts in, in easy reach.
+CUP_SET_LO, CUP_SET_HI = np.array([-0.10, -0.11]), np.array([0.03, 0.11])
+#: StandCup: the turned hand can lower the cup no further once the arm's wrist is this near (m) the
+#: table; it lets go there if the cup's base is within :data:`CUP_DROP` (m) of the table.
+WRIST_CLEAR, CUP_DROP = 0.01, 0.05
+#: StandCup: held well, the cup's axis lies along the hand's width (the palm's y; at least this cosine);
+#: held otherwise (knocked in the hand) no turn of the wrist stands it up: it is dropped and picked again.
+CUP_ACROSS = 0.7
+WRIST_GEOMS = ("robot0_forearm_col", "robot0_wrist1_col", "robot0_wrist2_col", "robot0_wrist3_col")
+#: OpenBox: the lid's hinge relative to the box's origin, and its lip's distance from the hinge (m),
+#: from ``box.xml``.
+HINGE = np.array([0.096, 0.0, 0.063])
+LIP = 0.21
+#: OpenBox: how far (m) below the lid the fingertip lifts it; the point in front of the shut lip and
+#: below it the fingertip comes down to (in front, below); how far ahead of the lid (rad) it follows it.
+UNDER_LIP, FRONT, BELOW, LEAD = 0.012, 0.06, 0.03, 0.3
 
 
 def hand_references(env) -> tuple[np.ndarray, np.ndarray, int]:
@@ -147,212 +175,121 @@ class GraspChickenExpert(HandFeedback):
         return self.grasp("chicken", self.pos("chicken"), self.fingers_along(across, centre=-math.pi / 2))
 
 
-#: How high (m) above the table the arm carries an object.
-CARRY_Z = 0.16
-#: Action scale while travelling (approaching and carrying use less than full speed).
-SPEED = 0.6
-#: The hand has stopped when its joints move less than this (rad) per step.
-GRIPPER_STILL = 0.002
-
-
-@dataclass
-class Phase:
-    """One phase: where the site goes, the hand posture, when it is done."""
-
-    target: Callable[[], np.ndarray]
-    grip: np.ndarray
-    done: Callable[[float], bool]
-    """Position error (m) -> done."""
-    min_steps: int = 0
-    max_steps: int = 120
-    speed: float = SPEED
-
-
-class PhaseExpert(Expert):
-    """The phase machinery: a subclass lists its phases in :meth:`phases`; each runs until its ``done``
-    (after ``min_steps``) or ``max_steps``. Not memoryless (its phase and step count are kept between
-    steps), so it cannot label states off its own path."""
-
-    version = "1"
-    #: This task's carrying height (m above the table).
-    carry_z = CARRY_Z
-
-    def reset(self, env) -> None:
-        super().reset(env)
-        self._rs = self.env.robosuite_env
-        self._table_z = float(self._rs.table_offset[2])
-        _, self._r0 = self.env.eef_pose()
-        self._rot = self._r0
-        self._phases = self.phases()
-        self._i, self._count = 0, 0
-        self._last_grip = None
-
-    def phases(self) -> list[Phase]:
-        raise NotImplementedError
-
-    def cube(self, name: str) -> np.ndarray:
-        return self._rs.cube_pos(name)
-
-    def gripper_still(self) -> bool:
-        q = np.array(self.env.agent_pos()[7:])  # the hand's joints
-        still = self._last_grip is not None and float(np.abs(q - self._last_grip).max()) < GRIPPER_STILL
-        self._last_grip = q
-        return still
-
-    def hand_action(self, grip) -> np.ndarray:
-        raise NotImplementedError
-
-    def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
-        pos, cur = self.env.eef_pose()
-        if self._count == 0:
-            self._hold = pos  # where the site was when the phase began (grip / release hold there)
-        phase = self._phases[min(self._i, len(self._phases) - 1)]
-        a, e, _ = pose_action(phase.target(), self._rot, 0.0, pos, cur)
-        a[:3] *= phase.speed
-        self._count += 1
-        if self._i < len(self._phases) - 1 and (
-                (phase.done(e) and self._count >= phase.min_steps) or self._count >= phase.max_steps):
-            self._i, self._count = self._i + 1, 0
-        return np.concatenate([a[:6], self.hand_action(phase.grip)]).astype(np.float32)
-
-
-class LeapExpert(PhaseExpert):
-    """The gripper replicas' phases with hand postures; a subclass lists its phases."""
-
-    #: Site height (m) above an object's origin when grasping it.
-    grasp_dz = 0.07
-
-    def reset(self, env) -> None:
-        self._lo, self._hi, self._hand = hand_references(env)
-        super().reset(env)
-
-    def hand_x(self) -> np.ndarray:
-        """The world direction the straight fingers point in."""
-        return hand_frame(self._rs, self._hand)[:, 0]
-
-    def turn_fingers_to(self, heading: float) -> np.ndarray:
-        """The gripper-down rotation with the fingers pointing along ``heading`` (rad, modulo pi)."""
-        now = math.atan2(self.hand_x()[1], self.hand_x()[0])
-        _, cur = self.env.eef_pose()
-        return rz(wrap(heading - now, math.pi)) @ cur
-
-    def hand_z(self) -> np.ndarray:
-        """The world direction out of the palm."""
-        return hand_frame(self._rs, self._hand)[:, 2]
-
-    def grasp_point(self, name: str) -> np.ndarray:
-        """Where on the object the hand closes (its origin; a subclass may shift it)."""
-        return self.cube(name)
-
-    def grasp(self, name: str, heading, *, carry: bool = True) -> list[Phase]:
-        """Above the object with the fingers along ``heading()``, down, close the hand, lift."""
-        def above():
-            if self._count == 0:
-                self._rot = self.turn_fingers_to(heading())
-            return self.grasp_point(name) + [0.0, 0.0, 0.20]
-
-        def at():
-            return self.grasp_point(name) + [0.0, 0.0, self.grasp_dz]
-
-        phases = [Phase(above, APPROACH, lambda e: e < 0.01),
-                  Phase(at, APPROACH, lambda e: e < 0.006, speed=0.4),
-                  Phase(lambda: self._hold, CLOSED, lambda e: self.gripper_still(), min_steps=10, max_steps=40)]
-        if carry:
-            phases.append(Phase(lambda: np.array([*self._hold[:2], self._table_z + self.carry_z]), CLOSED,
-                                lambda e: e < 0.02))
-        return phases
-
-    def hand_action(self, grip) -> np.ndarray:
-        return joint_targets(grip, self._lo, self._hi)  # a phase's grip is a hand posture
-
-
-class StandCupExpert(LeapExpert):
-    """StandCup: grasp the lying cup across its axis, lift, turn it base-down, set it on the table, open."""
+class StandCupExpert(HandFeedback):
+    """StandCup: grasp the lying cup across its axis, lift it, turn it upright, set it on its base, open
+    (see the module docstring)."""
 
     carry_z = 0.20
     grasp_dz = 0.02  # the cup's origin is its centre: the fingertips must reach below it
-    #: How far (m) from the cup's middle towards its rim the hand closes, so that once the cup is
-    #: turned upright its base hangs below the palm's edge.
+    #: How far (m) from the cup's middle towards its rim the hand closes, so that once the cup is turned
+    #: upright its base hangs below the palm's edge.
     toward_rim = 0.03
 
-    def grasp_point(self, name: str) -> np.ndarray:
-        a = self._rs.cube_rot(name)[:, 2]
-        return self.cube(name) + self.toward_rim * np.array([a[0], a[1], 0.0])
+    def reset(self, env) -> None:
+        super().reset(env)
+        m = self._rs.sim.model
+        self._table_geom = m.geom_name2id("table_collision")
+        self._wrist = [m.geom_name2id(g) for g in WRIST_GEOMS]
 
-    def phases(self) -> list[Phase]:
-        rs = self._rs
+    def wrist_clearance(self) -> float:
+        """The distance (m; at most 5 cm) between the table and the nearest of the arm's wrist links."""
+        m, d = self._rs.sim.model._model, self._rs.sim.data._data
+        return min(mujoco.mj_geomDistance(m, d, self._table_geom, g, 0.05, None) for g in self._wrist)
 
-        def cup_axis():
-            return rs.cube_rot("cup")[:, 2]  # base -> rim, horizontal while it lies
+    def holds(self, arm: str, name: str) -> bool:
+        """Closed on the cup, touching it or with it off the table (a contact that flickers while the
+        fingers grip does not let it go)."""
+        lifted = self.pos(name)[2] > self._table_z + self._rs.task.cube(name).half + 0.02
+        return self.closure(arm) > FIRM and (bool(self._rs.touches(name)) or lifted)
 
-        def heading():  # fingers across the cup's axis
-            a = cup_axis()
-            return math.atan2(a[1], a[0]) + math.pi / 2
+    def command(self, arm: str) -> Command:
+        cup, axis = self.pos("cup"), self._rs.cube_rot("cup")[:, 2]  # base -> rim
+        tilt = math.acos(float(np.clip(axis[2], -1.0, 1.0)))
+        rest = self._table_z + self._rs.task.cube("cup").rest_upright
+        hand, cur = self.eef(arm)
+        if not self.holds(arm, "cup"):
+            if tilt < CUP_TILTED:  # stood up and let go
+                return self.leave(cup, rest)
+            flat = np.array([axis[0], axis[1], 0.0])
+            flat /= max(1e-6, float(np.linalg.norm(flat)))
+            across = self.fingers_along(math.atan2(flat[1], flat[0]) + math.pi / 2)  # it lies at yaw -90 +- 45 deg
+            return self.grasp("cup", cup + self.toward_rim * flat, across)
+        if abs(float(self.hand_axes()[:, 1] @ axis)) < CUP_ACROSS:  # not across the hand: drop it, pick it again
+            return Command(hand, cur, OPEN, SLOW)
+        up = upright_turn(axis) @ cur
+        travel = self._table_z + self.carry_z
+        if tilt > CUP_TILTED:
+            if cup[2] < self._table_z + CUP_LIFTED and tilt > math.pi / 4:  # off the table first, then turn
+                return Command(np.array([hand[0], hand[1], travel]), cur, CLOSE, FAST)
+            over = np.array([*np.clip(hand[:2], CUP_SET_LO, CUP_SET_HI), max(hand[2], travel)])
+            return Command(over, up, CLOSE, FAST, turn_speed=CUP_TURN_SPEED)
+        spot = np.clip(cup[:2], CUP_SET_LO, CUP_SET_HI)
+        target = self._funnel(np.array([*spot, rest - 0.004]), cup, top=travel - rest)
+        if tilt > CUP_TURNED and cup[2] - rest > 0.03:
+            target[2] = max(target[2], cup[2])  # still turning: no lower
+        base = cup[2] - rest
+        down = base < CUP_SET_DOWN or (base < CUP_DROP and self.wrist_clearance() < WRIST_CLEAR)
+        over = float(np.linalg.norm(cup[:2] - spot)) < 0.02
+        grip = OPEN if down and over and tilt < CUP_TURNED else CLOSE
+        return Command(target + (hand - cup), up, grip, SLOW, turn_speed=CUP_TURN_SPEED)
 
-        def turn():  # turn about the fingers' closing line (the hand's x) so the cup's axis points up
-            if self._count == 0:
-                a = cup_axis()
-                flat = np.array([a[0], a[1], 0.0]) / max(1e-6, math.hypot(a[0], a[1]))
-                axis = np.cross(flat, [0.0, 0.0, 1.0])  # rotating about it takes the rim end up
-                _, cur = self.env.eef_pose()
-                self._rot = from_rotvec(axis * math.pi / 2) @ cur
-            return self._hold
-
-        def down():  # the cup's base onto the table
-            c = self.cube("cup")
-            return self.env.eef_pose()[0] + [0.0, 0.0, self._table_z + 0.052 - c[2]]
-
-        def back_off():  # out of the palm's way, then up
-            if self._count == 0:
-                self._away = self._hold - self.hand_z() * 0.08
-            return self._away
-
-        return [*self.grasp("cup", heading),
-                Phase(turn, CLOSED, lambda e: self._rot_err() < 0.05, min_steps=5, max_steps=80),
-                Phase(down, CLOSED, lambda e: e < 0.006, speed=0.3, max_steps=60),
-                Phase(lambda: self._hold, APPROACH, lambda e: self.gripper_still(), min_steps=6, max_steps=30),
-                Phase(back_off, APPROACH, lambda e: e < 0.01, speed=0.4),
-                Phase(lambda: self._away + [0.0, 0.0, 0.10], APPROACH, lambda e: e < 0.02)]
-
-    def _rot_err(self) -> float:
-        _, cur = self.env.eef_pose()
-        return float(np.linalg.norm(pose_action(np.zeros(3), self._rot, 0.0, np.zeros(3), cur)[0][3:6]) * 0.2)
+    def leave(self, cup: np.ndarray, rest: float) -> Command:
+        """Let go of the stood cup: open on the spot, then draw the hand away from it (the turned palm
+        faces it), then home."""
+        hand, cur = self.eef("arm")
+        if float(np.linalg.norm(hand[:2] - cup[:2])) < 0.10 and hand[2] < rest + 0.12:
+            if self.closure("arm") > 0.3:
+                return Command(hand, cur, OPEN, SLOW)
+            away = hand[:2] - cup[:2]
+            away /= max(1e-6, float(np.linalg.norm(away)))
+            return Command(hand + [0.05 * away[0], 0.05 * away[1], 0.01], cur, OPEN, SLOW)
+        return self.retreat("arm")
 
 
-class OpenBoxExpert(LeapExpert):
-    """OpenBox: straight fingers under the lid's lip, then round the hinge until the lid is past upright."""
+def upright_turn(a: np.ndarray) -> np.ndarray:
+    """The smallest rotation that takes the unit vector ``a`` to the vertical."""
+    axis = np.cross(a, [0.0, 0.0, 1.0])
+    s = float(np.linalg.norm(axis))
+    if s < 1e-9:
+        return np.eye(3)
+    return from_rotvec(axis / s * math.atan2(s, float(a[2])))
 
-    def phases(self) -> list[Phase]:
-        rs = self._rs
-        box, box_rot = rs.fixture_pose("box")
+
+class OpenBoxExpert(HandFeedback):
+    """OpenBox: the straight fingers under the lid's lip, then round its hinge until it falls open (see
+    the module docstring)."""
+
+    postures: ClassVar[dict[float, np.ndarray]] = {OPEN: FLAT, CLOSE: FLAT}
+
+    def reset(self, env) -> None:
+        super().reset(env)
+        self._tip = self._rs.sim.model.site_name2id("gripper0_right_mf_tip")
+
+    def command(self, arm: str) -> Command:
+        box, box_rot = self._rs.fixture_pose("box")
         back = box_rot[:, 0]  # from the front wall towards the hinge
-        hinge = box + back * 0.096 + [0.0, 0.0, 0.063]
-        heading = math.atan2(back[1], back[0])
+        hinge = box + box_rot @ HINGE
+        rot = self.fingers_along(math.atan2(back[1], back[0]), 2 * math.pi)
+        q = self._rs.hinge_angle()
+        if q > math.pi / 2 + 0.1:  # past upright: it falls open
+            return self.retreat(arm)
+        hand, _ = self.eef(arm)
+        tip = np.array(self._rs.sim.data.site_xpos[self._tip])
+        to_tip = tip - hand
 
-        tip = rs.sim.model.site_name2id("gripper0_right_mf_tip")
+        def lid_frame(angle: float) -> tuple[np.ndarray, np.ndarray]:  # along the lid from the hinge; out of its top
+            c, s = math.cos(angle), math.sin(angle)
+            return np.array([-back[0] * c, -back[1] * c, s]), np.array([back[0] * s, back[1] * s, c])
 
-        def tip_offset() -> np.ndarray:  # from the site to the middle finger's tip, in the world
-            return np.array(rs.sim.data.site_xpos[tip]) - self.env.eef_pose()[0]
-
-        def lip(q: float, under: float) -> np.ndarray:  # a point ``under`` below the lip at lid angle q
-            r = 0.21
-            p = hinge + back * (-r * math.cos(q)) + [0.0, 0.0, r * math.sin(q)]
-            normal = back * (-math.sin(q)) - np.array([0.0, 0.0, math.cos(q)])  # away from the lid's top
-            return p + normal * under
-
-        def start():
-            if self._count == 0:
-                self._rot = self.turn_fingers_to(heading)
-            return lip(0.0, 0.03) - back * 0.06 - tip_offset()
-
-        def under_lip():
-            return lip(0.0, 0.012) - tip_offset()
-
-        def follow():  # stay under the lip, 0.3 rad ahead of the lid
-            q = min(rs.hinge_angle() + 0.3, 2.0)
-            return lip(q, 0.012) - tip_offset()
-
-        return [Phase(lambda: start() + [0.0, 0.0, 0.12], FLAT, lambda e: e < 0.015),
-                Phase(start, FLAT, lambda e: e < 0.008, speed=0.4),
-                Phase(under_lip, FLAT, lambda e: e < 0.006, speed=0.4),
-                Phase(follow, FLAT, lambda e: False, speed=0.5, max_steps=200)]
+        along, up = lid_frame(q)
+        r, n = float((tip - hinge) @ along), float((tip - hinge) @ up)
+        side = abs(float((tip - hinge) @ np.cross(back, [0.0, 0.0, 1.0])))
+        if LIP - 0.02 < r < LIP + 0.015 and -0.035 < n < -0.002 and side < 0.05:  # under the lip: lift it
+            a, u = lid_frame(min(q + LEAD, 2.0))
+            return Command(hinge + a * LIP - u * UNDER_LIP - to_tip, rot, OPEN, 0.5)
+        shut_along, shut_up = lid_frame(0.0)
+        if r > LIP + 0.012 and -0.05 < n < -0.004 and side < 0.05:  # in front of the lip, below it: in
+            return Command(hinge + shut_along * LIP - shut_up * UNDER_LIP - to_tip, rot, OPEN, SLOW)
+        front = hinge + shut_along * (LIP + FRONT) - shut_up * BELOW
+        near = float(np.linalg.norm(front - tip)) < HOVER
+        return Command(self._funnel(front, tip, top=0.12) - to_tip, rot, OPEN, SLOW if near else FAST)
