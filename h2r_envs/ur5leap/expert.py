@@ -18,9 +18,11 @@ way to closed; only then does it lift it.
   reach); lower it onto its base and open once it rests there or the wrist reaches the table
   (:data:`WRIST_CLEAR`); open on the spot, then draw the hand away from the cup and go home. A cup
   held along the wrong axis (knocked in the hand) is dropped and picked again.
-* OpenBox: the straight fingers (:data:`FLAT`) come down in front of the shut lid's lip and below it,
-  move in under it, then follow the lid round its hinge, :data:`LEAD` ahead of it, until it falls
-  open. Which of the three it does is read from where the middle fingertip is in the lid's frame.
+* OpenBox: the straight fingers (:data:`FLAT`) come in under the shut lid's lip along a funnel lying
+  on its side (the higher the fingertip, the further in front of the lip it stays: :data:`FUNNEL_IN`;
+  over the lid it first rises and comes out in front), then follow the lid round its hinge,
+  :data:`LEAD` ahead of it, until it falls open. Which it does is read from where the middle
+  fingertip is in the lid's frame.
 """
 
 from __future__ import annotations
@@ -72,9 +74,12 @@ WRIST_GEOMS = ("robot0_forearm_col", "robot0_wrist1_col", "robot0_wrist2_col", "
 #: from ``box.xml``.
 HINGE = np.array([0.096, 0.0, 0.063])
 LIP = 0.21
-#: OpenBox: how far (m) below the lid the fingertip lifts it; the point in front of the shut lip and
-#: below it the fingertip comes down to (in front, below); how far ahead of the lid (rad) it follows it.
-UNDER_LIP, FRONT, BELOW, LEAD = 0.012, 0.06, 0.03, 0.3
+#: OpenBox: how far (m) below the lid the fingertip lifts it; how far in front of the lip it goes
+#: while above its height; how far ahead of the lid (rad) it follows it.
+UNDER_LIP, FRONT, LEAD = 0.012, 0.06, 0.3
+#: OpenBox: the fingertip comes in under the lip along a funnel lying on its side: this far (m) in front
+#: of the lip per m it is above its height under it; over the lid it first rises this high (m) above it.
+FUNNEL_IN, RISE = 4.0, 0.04
 
 
 def hand_references(env) -> tuple[np.ndarray, np.ndarray, int]:
@@ -259,6 +264,9 @@ class OpenBoxExpert(HandFeedback):
     """OpenBox: the straight fingers under the lid's lip, then round its hinge until it falls open (see
     the module docstring)."""
 
+    # 1: phases; 2: memoryless, in under the lip only from a box in front of and below it (DP at quick,
+    # oracle-state: 2/25, against 10/25 with the phases); 3: a funnel lying on its side, in under the lip
+    version = "3"
     postures: ClassVar[dict[float, np.ndarray]] = {OPEN: FLAT, CLOSE: FLAT}
 
     def reset(self, env) -> None:
@@ -284,12 +292,17 @@ class OpenBoxExpert(HandFeedback):
         along, up = lid_frame(q)
         r, n = float((tip - hinge) @ along), float((tip - hinge) @ up)
         side = abs(float((tip - hinge) @ np.cross(back, [0.0, 0.0, 1.0])))
-        if LIP - 0.02 < r < LIP + 0.015 and -0.035 < n < -0.002 and side < 0.05:  # under the lip: lift it
+        lifting = q > 0.03 and abs(r - LIP) < 0.03 and -0.05 < n < 0.0  # (it may lag the lid a little)
+        under = LIP - 0.02 < r < LIP + 0.015 and -0.035 < n < -0.002
+        if (lifting or under) and side < 0.05:  # lift it round its hinge, LEAD ahead of it
             a, u = lid_frame(min(q + LEAD, 2.0))
             return Command(hinge + a * LIP - u * UNDER_LIP - to_tip, rot, OPEN, 0.5)
         shut_along, shut_up = lid_frame(0.0)
-        if r > LIP + 0.012 and -0.05 < n < -0.004 and side < 0.05:  # in front of the lip, below it: in
-            return Command(hinge + shut_along * LIP - shut_up * UNDER_LIP - to_tip, rot, OPEN, SLOW)
-        front = hinge + shut_along * (LIP + FRONT) - shut_up * BELOW
-        near = float(np.linalg.norm(front - tip)) < HOVER
-        return Command(self._funnel(front, tip, top=0.12) - to_tip, rot, OPEN, SLOW if near else FAST)
+        r, n = float((tip - hinge) @ shut_along), float((tip - hinge) @ shut_up)
+        if r < LIP + 0.015 and n > -0.004:  # over the lid or level with its lip: up and out in front of it
+            goal_r, goal_n = LIP + FRONT, RISE
+        else:  # in front of the lip or below it: a funnel lying on its side, in under it
+            goal_r, goal_n = LIP + float(np.clip(FUNNEL_IN * (n + UNDER_LIP), 0.0, FRONT)), -UNDER_LIP
+        goal = hinge + shut_along * goal_r + shut_up * goal_n
+        near = float(np.linalg.norm(goal - tip)) < HOVER
+        return Command(goal - to_tip, rot, OPEN, SLOW if near else FAST)
