@@ -86,9 +86,11 @@ def test_plans_are_stored_keyed_and_refused_for_an_expert_that_cannot_plan(tmp_p
     assert planned.directory != plain.directory
     assert planned.episode(0).plans.shape[1] == STEPS and plain.episode(0).plans is None
 
-    env = gym.make("h2r/UR5Leap-StandCup-v0", obs_mode="state")  # a phase expert: it cannot label any state
+    other = "h2r/CortexBench-Assembly-v0"  # MetaWorld's scripted policy: not declared to label any state
+    assert not experts.make(other).labels_any_state
+    env = gym.make(other, obs_mode="state")
     with pytest.raises(ValueError, match="cannot plan from the states it visits"):
-        next(iter(experts.run_expert(env, experts.make("h2r/UR5Leap-StandCup-v0"), 0, plan_steps=STEPS)))
+        next(iter(experts.run_expert(env, experts.make(other), 0, plan_steps=STEPS)))
     env.close()
 
 
