@@ -36,7 +36,7 @@ import numpy as np
 from h2r_envs.experts.feedback import CLOSED as CLOSE
 from h2r_envs.experts.feedback import FAST, HOVER, OPEN, SLOPE, SLOW, TURN_OK, Command
 from h2r_envs.osc import from_rotvec, rotvec, rz, wrap, yaw
-from h2r_envs.ur5gripper.expert import TabletopFeedback
+from h2r_envs.ur5gripper.expert import HINGE, TabletopFeedback
 from h2r_envs.ur5gripper.tasks import BOWL_INNER
 from h2r_envs.ur5leap.hand import joint_targets
 
@@ -70,9 +70,8 @@ WRIST_CLEAR, CUP_DROP = 0.01, 0.05
 #: held otherwise (knocked in the hand) no turn of the wrist stands it up: it is dropped and picked again.
 CUP_ACROSS = 0.7
 WRIST_GEOMS = ("robot0_forearm_col", "robot0_wrist1_col", "robot0_wrist2_col", "robot0_wrist3_col")
-#: OpenBox: the lid's hinge relative to the box's origin, and its lip's distance from the hinge (m),
-#: from ``box.xml``.
-HINGE = np.array([0.096, 0.0, 0.063])
+#: OpenBox: the lip's distance (m) from the lid's hinge (:data:`h2r_envs.ur5gripper.expert.HINGE`: the
+#: CloseBox box, with a lip), from ``box.xml``.
 LIP = 0.21
 #: OpenBox: how far (m) below the lid the fingertip lifts it; how far in front of the lip it goes
 #: while above its height; how far ahead of the lid (rad) it follows it.

@@ -80,8 +80,9 @@ def _perturbed(env_id: str, seed: int, mode: str) -> bool:
     """One episode of the expert with, at a step drawn from ``seed``, either 10 steps of uniformly random
     arm motion (``hand``; the grippers do what the expert says) or the expert's own action while one
     movable part is pushed up to 3 cm and turned up to 0.3 rad (``nudge``; a held object is knocked out
-    of the hand; a task with none, OpenBox, has its lid knocked to up to 0.5 rad open, at rest). Returns its success within :data:`RECOVERY_BUDGET` times the task's steps (a dropped
-    object has to be picked again: a UR5 cube knocked out over the bowl takes ~70 steps more)."""
+    of the hand; a task with none, OpenBox, has its lid knocked to up to 0.5 rad open, at rest). Returns
+    its success within :data:`RECOVERY_BUDGET` times the task's steps (a dropped object has to be picked
+    again: a UR5 cube knocked out over the bowl takes ~70 steps more)."""
     steps = int(RECOVERY_BUDGET * gym.spec(env_id).max_episode_steps)
     env = gym.make(env_id, obs_mode="state", max_episode_steps=steps)
     expert = experts.make(env_id)
