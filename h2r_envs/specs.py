@@ -88,6 +88,9 @@ class TaskSpec:
             (a ``training`` entry maps policy names, or ``*``, to policy settings).
         datasets: Dataset formats whose files import into this task (``robomimic``).
         tags: Free-form labels (``metaworld``, ``benchmarking``), listed by ``h2r-eval envs --tag``.
+        extended: A task beyond the paper's suite (CortexBench's BinPicking): registered, listed and tested
+            like any other, but run only when named (``--tasks BinPicking``), so a bare ``--suite S`` keeps
+            the paper's task list (and every result, pre-training set and table built on it).
         demo_densities: Named demo protocols (:class:`DemoDensity`) that ``--demo-density`` chooses.
         params: Suite-specific parameters the env and the expert read (a frozen dataclass).
         kwargs: Extra constructor keyword arguments fixed by the id (the task name is always passed).
@@ -109,6 +112,7 @@ class TaskSpec:
     preset_overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     datasets: tuple[str, ...] = ()
     tags: tuple[str, ...] = ()
+    extended: bool = False
     demo_densities: Mapping[str, DemoDensity] = field(default_factory=dict)
     params: Any = None
     kwargs: Mapping[str, Any] = field(default_factory=dict)
@@ -225,8 +229,11 @@ def task_spec(suite: str, task: str) -> TaskSpec:
     return suite_specs(suite, [task])[0]
 
 
-def suite_specs(suite: str, tasks: list[str] | None = None) -> list[TaskSpec]:
+def suite_specs(suite: str, tasks: list[str] | None = None, *, extended: bool = False) -> list[TaskSpec]:
     """Specs of one suite, optionally restricted to task names (``Assembly``) or full ids.
+
+    Without ``tasks``: the suite's paper tasks, and its :attr:`TaskSpec.extended` ones too when ``extended``;
+    named tasks may be either.
 
     Raises:
         UnknownNameError: for an unknown suite or task.
@@ -235,7 +242,7 @@ def suite_specs(suite: str, tasks: list[str] | None = None) -> list[TaskSpec]:
     if not members:
         raise UnknownNameError("suite", suite, suites())
     if not tasks:
-        return members
+        return [s for s in members if extended or not s.extended]
     by_name = {s.task: s for s in members} | {s.env_id: s for s in members}
     out = []
     for t in tasks:

@@ -29,7 +29,7 @@ def main() -> None:
 
     import h2r_envs
 
-    for spec in h2r_envs.suite_specs(args.suite):
+    for spec in h2r_envs.suite_specs(args.suite, extended=True):
         rows = []
         for lighting in lightings:
             env = gym.make(spec.env_id, cameras=spec.cameras, image_size=args.size, lighting=lighting)

@@ -1,7 +1,7 @@
-"""CortexBench's three MetaWorld tasks behind the h2r contract.
+"""CortexBench's MetaWorld tasks behind the h2r contract.
 
-``h2r/CortexBench-Assembly-v0`` (``assembly-v3``), ``-ButtonPress-v0`` (``button-press-topdown-v3``)
-and ``-Hammer-v0`` (``hammer-v3``): a Sawyer arm with a mocap end effector, 4-D actions (xyz delta
+``h2r/CortexBench-Assembly-v0`` (``assembly-v3``), ``-ButtonPress-v0`` (``button-press-topdown-v3``),
+``-Hammer-v0`` (``hammer-v3``) and the extended ``-BinPicking-v0``, ``-DrawerOpen-v0``: a Sawyer arm with a mocap end effector, 4-D actions (xyz delta
 and gripper effort, as MetaWorld), 500-step episodes.
 
 Observation: ``pixels[<camera>]`` upright uint8 frames (the four ``corner*`` cameras and ``topview``

@@ -1,4 +1,6 @@
-"""CortexBench's MetaWorld task choice: Assembly, ButtonPress, Hammer (declarations only).
+"""CortexBench's MetaWorld tasks (declarations only): the paper's Assembly, ButtonPress, Hammer, and the
+rest of CortexBench's MetaWorld list, BinPicking and DrawerOpen (``extended``: run when named, so a bare
+``--suite cortexbench`` stays the paper's three).
 
 Each task names its MetaWorld v3 env, the scripted MetaWorld policy its expert runs, and which
 MetaWorld ``info`` entries become the boolean subgoals of the rubric (entry, threshold).
@@ -33,7 +35,7 @@ class MetaWorldTask:
     """``(subgoal, MetaWorld info entry, threshold)``: the subgoal is true when the entry >= threshold."""
 
 
-def _declare(task: str, instruction: str, world: MetaWorldTask) -> TaskSpec:
+def _declare(task: str, instruction: str, world: MetaWorldTask, *, extended: bool = False) -> TaskSpec:
     return register_task(TaskSpec(
         env_id=f"h2r/CortexBench-{task}-v0",
         suite="cortexbench",
@@ -48,7 +50,8 @@ def _declare(task: str, instruction: str, world: MetaWorldTask) -> TaskSpec:
         subgoals=tuple(name for name, _, _ in world.subgoals),
         assets=("metaworld:assets",),
         preset_overrides=PRESET_OVERRIDES,
-        tags=("sim", "metaworld", "benchmarking"),
+        tags=("sim", "metaworld", "benchmarking") + (("extended",) if extended else ()),
+        extended=extended,
         params=world,
     ))
 
@@ -60,3 +63,9 @@ BUTTON_PRESS = _declare("ButtonPress", "press the button down from the top", Met
     (("reached", "near_object", 0.5), ("gripper_closed", "grasp_success", 0.5))))
 HAMMER = _declare("Hammer", "hammer the nail into the wall", MetaWorldTask(
     "hammer-v3", "SawyerHammerV3Policy", (("reached", "near_object", 0.99), ("grasped", "grasp_success", 0.5))))
+BIN_PICKING = _declare("BinPicking", "move the cube from one bin into the other", MetaWorldTask(
+    "bin-picking-v3", "SawyerBinPickingV3Policy", (("reached", "near_object", 0.99), ("grasped", "grasp_success", 0.5))),
+    extended=True)
+DRAWER_OPEN = _declare("DrawerOpen", "pull the drawer open", MetaWorldTask(
+    "drawer-open-v3", "SawyerDrawerOpenV3Policy", (("reached", "near_object", 0.5), ("half_open", "in_place_reward", 0.5))),
+    extended=True)

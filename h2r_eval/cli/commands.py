@@ -286,7 +286,7 @@ def cmd_envs(args) -> int:
 
         print(catalogue_markdown(), end="")
         return 0
-    specs = suite_specs(args.suite) if args.suite else all_specs()
+    specs = suite_specs(args.suite, extended=True) if args.suite else all_specs()
     if args.tag:
         check_choice("tag", args.tag, tags())
         specs = [s for s in specs if args.tag in s.tags]

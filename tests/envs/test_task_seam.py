@@ -141,3 +141,18 @@ def test_a_registered_task_is_made_and_removed():
     finally:
         unregister_task("h2r/PushT-PushS-v0")
     assert "h2r/PushT-PushS-v0" not in gym.registry
+
+
+def test_an_extended_task_runs_only_when_named():
+    from h2r_base.errors import UnknownNameError
+    from h2r_envs.specs import env_ids, suite_specs
+
+    paper = [s.task for s in suite_specs("cortexbench")]
+    assert paper == ["Assembly", "ButtonPress", "Hammer"], "a bare suite is the paper's tasks"
+    assert [s.task for s in suite_specs("cortexbench", extended=True)] == [*paper, "BinPicking", "DrawerOpen"]
+    assert [s.task for s in suite_specs("cortexbench", ["DrawerOpen", "Hammer"])] == ["DrawerOpen", "Hammer"]
+    assert {"h2r/CortexBench-BinPicking-v0", "h2r/CortexBench-DrawerOpen-v0"} <= set(env_ids()), \
+        "the registry-wide tests see extended ids"
+    assert env_ids("extended") == ["h2r/CortexBench-BinPicking-v0", "h2r/CortexBench-DrawerOpen-v0"]
+    with pytest.raises(UnknownNameError, match="DrawerClose"):
+        suite_specs("cortexbench", ["DrawerClose"])
