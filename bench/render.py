@@ -26,7 +26,12 @@ env's state, same actions, interleaved. Target: ours >= 2.5x faster.
 Dual-arm replicas (per env step with 3 cameras, front + both wrists at 128x128): the same, on the
 two-arm scene. Target: ours >= 2.5x faster.
 
-    python bench/render.py [--suite cortexbench|robomimic|rlbench|ur5gripper|ur5leap|dualfranka|dualur5e]
+Franka Kitchen (per 224x224 frame of the ``default`` view): our env's render against
+gymnasium-robotics' own ``FrankaKitchen-v1`` ``render()`` (its default camera, the same pose; the
+kitchen model's 8x multisampling, 4096 shadow map, four lights), both envs stepping the same actions.
+The peer takes ~1 s a frame here, so at most 30 frames per repeat. Target: ours >= 5x faster.
+
+    python bench/render.py [--suite cortexbench|robomimic|rlbench|ur5gripper|ur5leap|dualfranka|dualur5e|kitchen]
                            [--size 224] [--frames 200]
 """
 
@@ -54,7 +59,7 @@ def measure(env_id: str, size: int, frames: int, repeats: int) -> dict:
     spec = h2r_envs.get_spec(env_id)
     ours = gym.make(env_id, cameras=("corner2",), image_size=size)
     ours.reset(seed=0)
-    peer = ALL_V3_ENVIRONMENTS[spec.kwargs["metaworld_name"]](
+    peer = ALL_V3_ENVIRONMENTS[spec.params.env_name](
         render_mode="rgb_array", camera_name="corner2", width=size, height=size
     )
     draw_placements_at_reset(peer)
@@ -80,6 +85,39 @@ def measure(env_id: str, size: int, frames: int, repeats: int) -> dict:
     ours_ms, peer_ms, _ = interleaved_ms(lambda: base._render_camera("corner2"), render_peer,
                                          frames=frames, repeats=repeats, between=step_both)
     frame_ours, frame_peer = base._render_camera("corner2"), render_peer()
+    assert frame_ours.mean() > 10 and frame_peer.mean() > 10, "a renderer returned a blank frame"
+    return {"ours": ours_ms, "peer": peer_ms}
+
+
+def measure_kitchen(env_id: str, size: int, frames: int, repeats: int) -> dict:
+    import gymnasium as gym
+
+    import h2r_envs
+    from h2r_envs.kitchen.env import _kitchen_module
+
+    spec = h2r_envs.get_spec(env_id)
+    ours = gym.make(env_id, cameras=("default",), image_size=size)
+    ours.reset(seed=0)
+    km = _kitchen_module()
+    peer = km.KitchenEnv(tasks_to_complete=[spec.params.element], render_mode="rgb_array", width=size, height=size)
+    peer.reset(seed=0)
+    peer.render()  # creates gymnasium's offscreen viewer
+    viewer = peer.robot_env.mujoco_renderer.viewer
+    base = ours.unwrapped
+    rng = np.random.default_rng(0)
+
+    def step_both():
+        a = rng.uniform(-0.3, 0.3, 9).astype(np.float32)
+        ours.step(a)
+        peer.step(a.astype(np.float64))
+
+    def render_peer():
+        viewer.make_context_current()  # a second renderer in this process: make its context current
+        return peer.render()
+
+    ours_ms, peer_ms, _ = interleaved_ms(lambda: base._render_camera("default"), render_peer,
+                                         frames=frames, repeats=repeats, between=step_both)
+    frame_ours, frame_peer = base._render_camera("default"), render_peer()
     assert frame_ours.mean() > 10 and frame_peer.mean() > 10, "a renderer returned a blank frame"
     return {"ours": ours_ms, "peer": peer_ms}
 
@@ -241,6 +279,8 @@ def main() -> None:
             print(json.dumps(measure_rlbench(args.task, min(args.frames, 100), args.repeats)))
         elif args.task.startswith("h2r/Dual"):
             print(json.dumps(measure_bimanual(args.task, min(args.frames, 100), args.repeats)))
+        elif args.task.startswith("h2r/Kitchen"):
+            print(json.dumps(measure_kitchen(args.task, args.size, min(args.frames, 30), args.repeats)))
         elif args.task.startswith("h2r/UR5"):
             print(json.dumps(measure_ur5(args.task, min(args.frames, 100), args.repeats)))
         else:
@@ -255,6 +295,7 @@ def main() -> None:
         "ur5leap": ("ms per env step with 1 camera at 128x128", "robosuite cameras", min(args.frames, 100), 2.5),
         "dualfranka": ("ms per env step with 3 cameras at 128x128", "robosuite cameras", min(args.frames, 100), 2.5),
         "dualur5e": ("ms per env step with 3 cameras at 128x128", "robosuite cameras", min(args.frames, 100), 2.5),
+        "kitchen": (f"ms per {args.size}x{args.size} frame, default view", "gymnasium-robotics", min(args.frames, 30), 5.0),
     }
     for suite in [args.suite] if args.suite else h2r_envs.suites():
         if suite not in tables:

@@ -82,10 +82,12 @@ class MujocoCameras:
             camera observations).
         fast: Apply the fast settings (the default). ``False`` keeps the model's own settings; the
             benchmark uses it as the peer.
+        free: Cameras the model does not declare, by name: ``(lookat (3,), distance, azimuth, elevation)``
+            in degrees, drawn as MuJoCo free cameras (the viewer's camera, fixed at that pose).
     """
 
     def __init__(self, model: Any, image_size: int, *, flip: Iterable[str] = (), fast: bool = True,
-                 hidden_groups: Iterable[int] = ()):
+                 hidden_groups: Iterable[int] = (), free: dict[str, tuple[Any, float, float, float]] | None = None):
         import mujoco
 
         if fast:
@@ -101,6 +103,12 @@ class MujocoCameras:
         self._option = mujoco.MjvOption()
         for group in hidden_groups:
             self._option.geomgroup[group] = 0
+        self._free: dict[str, Any] = {}
+        for name, (lookat, distance, azimuth, elevation) in (free or {}).items():
+            cam = mujoco.MjvCamera()
+            cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+            cam.lookat[:], cam.distance, cam.azimuth, cam.elevation = lookat, distance, azimuth, elevation
+            self._free[name] = cam
 
     def _ensure(self) -> Any:
         """The renderer of this process, made on first use (an inherited one is dropped, never used)."""
@@ -132,7 +140,7 @@ class MujocoCameras:
     def render(self, data: Any, camera: str) -> np.ndarray:
         """One upright frame of ``camera``: uint8 ``(S, S, 3)``."""
         renderer = self._ensure()
-        renderer.update_scene(data, camera=camera, scene_option=self._option)
+        renderer.update_scene(data, camera=self._free.get(camera, camera), scene_option=self._option)
         image = renderer.render()
         if camera in self._flip:
             image = np.ascontiguousarray(image[::-1, ::-1])
