@@ -15,6 +15,11 @@ from h2r_envs.specs import TaskSpec, register_task
 
 CAMERAS = ("default", "left", "right")
 
+#: ``quick`` on the kitchen: BC on ``oracle-state`` at the generic ``quick`` (15 demos, 100 epochs,
+#: ~300-600 optimiser steps) opens 0-42% of 12; at 30 demos and 400 epochs (2,000-4,800 steps) 0-83%
+#: (docs/VALIDITY.md). 25 evaluation episodes (the demos are short: 39-101 steps).
+PRESET_OVERRIDES = {"quick": {"n_demos": 30, "n_eval_episodes": 25, "training": {"per-step": {"epochs": 400}}}}
+
 
 @dataclass(frozen=True)
 class KitchenTask:
@@ -42,6 +47,7 @@ def _declare(task: str, instruction: str, kitchen: KitchenTask) -> TaskSpec:
         instruction=instruction,
         subgoals=("reached", "moving"),
         assets=("gymnasium_robotics:envs/assets/kitchen_franka",),
+        preset_overrides=PRESET_OVERRIDES,
         tags=("sim", "gymnasium-robotics", "benchmarking"),
         params=kitchen,
     ))
