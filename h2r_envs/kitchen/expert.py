@@ -26,6 +26,13 @@ from h2r_envs.experts.base import Expert
 DT = 0.08
 #: Largest end-effector speed (m/s) and turn rate (rad/s) an expert asks for.
 MAX_SPEED, MAX_TURN = 0.6, 1.5
+#: A joint-space approach: joint speed (rad/s) per radian of error, and its limit (rad/s).
+JOINT_GAIN, MAX_JOINT_SPEED = 3.0, 1.5
+#: Farther than this (m) from the approach point, a handle expert goes there in joint space.
+FAR = 0.06
+#: The task joint counts as at its start (closed, off) within this (rad or m): only then is the far
+#: approach made in joint space (a moved part is re-grasped in end-effector space).
+CLOSED = 0.02
 #: Finger opening (m, each finger's joint) below which a closed hand holds nothing.
 EMPTY_CLOSED = 0.004
 
@@ -66,12 +73,16 @@ class Command:
     rot: np.ndarray
     close: bool
     speed: float = MAX_SPEED
+    joint_space: bool = False
+    """Go there in joint space: towards the joints that reach the pose from the start posture (a function
+    of the pose alone), at a rate proportional to the joint error -- a far approach whose labels are
+    close to linear in the state."""
 
 
 class KitchenExpert(Expert):
     """Drives the end effector to :meth:`command`'s pose; a subclass says what that is for its task."""
 
-    version = "1"
+    version = "2"
     labels_any_state = True
 
     def reset(self, env) -> None:
@@ -113,6 +124,10 @@ class KitchenExpert(Expert):
     def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
         c = self.command()
         q_now = self.data.qpos[:7].copy()
+        if c.joint_space:
+            q_goal = self._solve(self._posture, c.pos, c.rot, iterations=60)
+            velocity = np.clip(JOINT_GAIN * (q_goal - q_now), -MAX_JOINT_SPEED, MAX_JOINT_SPEED)
+            return self._action(velocity, c.close)
         pos, rot = self.eef()
         step = c.pos - pos
         dist = float(np.linalg.norm(step))
@@ -129,10 +144,13 @@ class KitchenExpert(Expert):
             mujoco.mju_quat2Mat(r, dq)
             target_rot = r.reshape(3, 3) @ rot
         q_goal = self._solve(q_now, target_pos, target_rot)
-        velocity = (q_goal - q_now) / DT + self.data.qfrc_bias[:7] / self._gain / DT
+        return self._action((q_goal - q_now) / DT, c.close)
+
+    def _action(self, velocity: np.ndarray, close: bool) -> np.ndarray:
+        """The kitchen env's action for joint ``velocity`` (rad/s) with the servos' gravity sag led."""
         action = np.zeros(9)
-        action[:7] = velocity / 2.0  # the kitchen env scales actions by 2 (rad/s)
-        action[7:] = -1.0 if c.close else 1.0
+        action[:7] = (velocity + self.data.qfrc_bias[:7] / self._gain / DT) / 2.0  # the env scales by 2 rad/s
+        action[7:] = -1.0 if close else 1.0
         return np.clip(action, -1.0, 1.0).astype(np.float32)
 
     def _solve(self, q0: np.ndarray, pos: np.ndarray, rot: np.ndarray, iterations: int = 8) -> np.ndarray:
@@ -185,6 +203,12 @@ class HandleExpert(KitchenExpert):
     lead = 0.25
     grasp_tolerance, line_tolerance, hold_radius, held = 0.012, 0.01, 0.035, 0.03
     pull_speed = 0.25
+    #: Make the far approach (more than :data:`FAR` from the approach point, the part at its start) in
+    #: joint space. Measured with the harness's BC on ``oracle-state`` (30 demos, 400 epochs, 12 held-out
+    #: seeds): SlideCabinet 0 -> 12 of 12, BottomBurner 12 of 12 with it; Microwave 6 -> 1, LightSwitch
+    #: 7 -> 0, HingeCabinet 0 either way (and its expert slower, 18/20), so those keep the end-effector
+    #: approach.
+    far_in_joint_space = False
 
     def part_turn(self) -> np.ndarray:
         """The rotation of the part from closed (a hinge's angle about its axis; identity for a slide)."""
@@ -215,7 +239,10 @@ class HandleExpert(KitchenExpert):
         along = float(rel @ out)
         if 0.0 <= along <= self.standoff + 0.02 and float(np.linalg.norm(rel - along * out)) < self.line_tolerance:
             return Command(grasp, grip, False, 0.3)
-        return Command(grasp + self.standoff * out, grip, False)
+        approach = grasp + self.standoff * out
+        far = (self.far_in_joint_space and float(np.linalg.norm(pos - approach)) > FAR
+               and abs(self.joint()) < CLOSED)
+        return Command(approach, grip, False, joint_space=far)
 
     def path_turn(self) -> np.ndarray:
         """How the hand turns while it leads the handle :attr:`lead` ahead."""
@@ -228,6 +255,7 @@ class SlideCabinetExpert(HandleExpert):
     """Grasp the slide door's bar and pull it along +x."""
 
     lead = 0.1
+    far_in_joint_space = True
 
 
 class MicrowaveExpert(HandleExpert):
@@ -259,4 +287,5 @@ class BottomBurnerExpert(HandleExpert):
 
     grasp_offset = np.array([0.0, -0.035, 0.0])
     direction = -1.0
+    far_in_joint_space = True
     lead = 0.4
