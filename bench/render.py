@@ -76,16 +76,21 @@ def measure(env_id: str, size: int, frames: int, repeats: int) -> dict:
             if trunc:
                 env.reset()
 
+    return _frames_side_by_side(lambda: base._render_camera("corner2"), peer, viewer, step_both, frames, repeats)
+
+
+def _frames_side_by_side(render_ours, peer, viewer, step_both, frames: int, repeats: int) -> dict:
+    """ms per frame of ``render_ours()`` and of the gymnasium ``peer.render()`` (whose offscreen
+    ``viewer`` exists), interleaved, ``step_both()`` before every pair; both checked not blank."""
+
     def render_peer():
         # gymnasium makes its context current only when it holds two viewers; with our renderer in
         # the same process the peer must do it itself, as any second renderer would.
         viewer.make_context_current()
         return peer.render()
 
-    ours_ms, peer_ms, _ = interleaved_ms(lambda: base._render_camera("corner2"), render_peer,
-                                         frames=frames, repeats=repeats, between=step_both)
-    frame_ours, frame_peer = base._render_camera("corner2"), render_peer()
-    assert frame_ours.mean() > 10 and frame_peer.mean() > 10, "a renderer returned a blank frame"
+    ours_ms, peer_ms, _ = interleaved_ms(render_ours, render_peer, frames=frames, repeats=repeats, between=step_both)
+    assert render_ours().mean() > 10 and render_peer().mean() > 10, "a renderer returned a blank frame"
     return {"ours": ours_ms, "peer": peer_ms}
 
 
@@ -111,15 +116,7 @@ def measure_kitchen(env_id: str, size: int, frames: int, repeats: int) -> dict:
         ours.step(a)
         peer.step(a.astype(np.float64))
 
-    def render_peer():
-        viewer.make_context_current()  # a second renderer in this process: make its context current
-        return peer.render()
-
-    ours_ms, peer_ms, _ = interleaved_ms(lambda: base._render_camera("default"), render_peer,
-                                         frames=frames, repeats=repeats, between=step_both)
-    frame_ours, frame_peer = base._render_camera("default"), render_peer()
-    assert frame_ours.mean() > 10 and frame_peer.mean() > 10, "a renderer returned a blank frame"
-    return {"ours": ours_ms, "peer": peer_ms}
+    return _frames_side_by_side(lambda: base._render_camera("default"), peer, viewer, step_both, frames, repeats)
 
 
 def measure_robomimic(env_id: str, frames: int, repeats: int) -> dict:

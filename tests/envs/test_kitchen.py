@@ -1,5 +1,6 @@
 """The Franka Kitchen suite: success is gymnasium-robotics' own fact, a seed fixes (and varies) the start,
-and the experts are memoryless state feedback that finish from off their own path."""
+and the experts finish from off their own path (that their action is a function of the state:
+tests/envs/test_feedback_experts.py)."""
 
 from __future__ import annotations
 
@@ -44,22 +45,6 @@ def test_a_seed_fixes_and_varies_the_start():
     arm = np.abs(starts[0][:7] - starts[2][:7])
     assert arm.max() > 0.01 and arm.max() <= 2 * INIT_NOISE
     np.testing.assert_array_equal(starts[0][9:23], starts[2][9:23]), "the kitchen itself starts closed"
-    env.close()
-
-
-@pytest.mark.parametrize("env_id", IDS)
-def test_the_action_is_a_function_of_the_state(env_id):
-    env = gym.make(env_id, obs_mode="state")
-    running = experts.make(env_id)
-    obs, info = env.reset(seed=3)
-    running.reset(env)
-    for t in range(40):
-        a = running(obs, info)
-        if t in (0, 20, 39):
-            late = experts.make(env_id)
-            late.reset(env)
-            np.testing.assert_array_equal(late(obs, info), a, err_msg=f"step {t}")
-        obs, _, _, _, info = env.step(a)
     env.close()
 
 
