@@ -21,9 +21,10 @@ Differences from ``gym.make("FrankaKitchen-v1", tasks_to_complete=[element])``:
   kitchen model here ships ``left_cap`` / ``right_cap``, which look at the counter, not the robot.
 
 Observation: ``pixels[<camera>]`` and ``agent_pos``, the 9 joint positions (R3M's ``proprio=9``).
-``obs_mode="state"``: see :meth:`KitchenEnv.privileged_state`. ``info``: ``is_success``, subgoals
-``reached`` (the hand within :data:`REACHED` m of the element's handle) and ``moving`` (the element a
-quarter of the way to its goal), ``distance`` (the element's joints to their goal).
+``obs_mode="state"``: see :meth:`KitchenEnv.privileged_state`. Reward: 1 while the element is done,
+else 0 (the kitchen env's own, for one element). ``info``: ``is_success``, subgoals ``reached`` (the
+hand within :data:`REACHED` m of the element's handle) and ``moving`` (the element a quarter of the way
+to its goal), ``distance`` (the element's joints to their goal).
 """
 
 from __future__ import annotations
@@ -116,7 +117,8 @@ class KitchenEnv(H2REnv):
 
     def _sim_step(self, action: np.ndarray):
         self._kitchen.step(np.asarray(action, np.float64))
-        return 0.0, False, self._sim_evaluate()
+        info = self._sim_evaluate()
+        return float(info["is_success"]), False, info  # the kitchen env's sparse reward for one element
 
     def _sim_evaluate(self) -> dict[str, Any]:
         distance = float(np.linalg.norm(self.data.qpos[self._indices] - self._goal))
