@@ -23,8 +23,11 @@ from h2r_envs.specs import env_ids
 UR5_GRIPPER = ["h2r/UR5Gripper-PickCube-v0", "h2r/UR5Gripper-Stack-v0", "h2r/UR5Gripper-CloseBox-v0"]
 #: The UR5e + LEAP hand replicas.
 UR5_LEAP = ["h2r/UR5Leap-GraspChicken-v0", "h2r/UR5Leap-StandCup-v0", "h2r/UR5Leap-OpenBox-v0"]
-#: Tasks whose expert is a state-feedback one: every replica, and the Franka Kitchen tasks.
-FEEDBACK = [*env_ids("bimanual"), *UR5_GRIPPER, *UR5_LEAP, *env_ids("gymnasium-robotics")]
+#: Tasks whose expert is a state-feedback one: every replica, and the Franka Kitchen tasks (the first of
+#: those in the default run, the rest under ``slow``).
+KITCHEN = env_ids("gymnasium-robotics")
+FEEDBACK = [*env_ids("bimanual"), *UR5_GRIPPER, *UR5_LEAP,
+            *[pytest.param(e, marks=() if e == KITCHEN[0] else pytest.mark.slow) for e in KITCHEN]]
 #: Those whose expert recovers from off its path (3 of 4 below). Not yet (measured at seeds 0-1, hands and
 #: nudges): PlaceToy 1 of 4 (the toy slips in the left hand and, carried to the handover, rests against
 #: the waiting right hand: the arms block each other), PlaceBowl 2 of 4 (a nudged bowl).
