@@ -84,14 +84,14 @@ class KitchenEnv(H2REnv):
         self._threshold = float(km.BONUS_THRESH)
         self._start = np.array(self._robot.init_qpos, np.float64)
         self._start_distance = float(np.linalg.norm(self._start[self._indices] - self._goal))
-        self._eef = m.site("end_effector").id
+        self.eef_site = m.site("end_effector").id
         self._handle = m.site(spec.params.handle).id
         self._arm_range = m.jnt_range[:7].copy()
 
         n = self.state_dim
         state_space = spaces.Box(-10.0, 10.0, (n,), np.float32)  # metres and radians in a 3 m kitchen
-        low = np.r_[self._robot.robot_pos_bound[:9, 0]].astype(np.float32)
-        high = np.r_[self._robot.robot_pos_bound[:9, 1]].astype(np.float32)
+        low = self._robot.robot_pos_bound[:9, 0].astype(np.float32)
+        high = self._robot.robot_pos_bound[:9, 1].astype(np.float32)
         self._build_spaces(9, spaces.Box(low - 0.1, high + 0.1, dtype=np.float32), state_space)
 
         self._scene_lighting = SceneLighting(m, self.data)
@@ -120,9 +120,23 @@ class KitchenEnv(H2REnv):
         info = self._sim_evaluate()
         return float(info["is_success"]), False, info  # the kitchen env's sparse reward for one element
 
+    @property
+    def start_qpos(self) -> np.ndarray:
+        """The kitchen env's starting joints (all 30), before this env's noise on the arm."""
+        return self._start.copy()
+
+    def eef_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The end effector's position (3,) and rotation matrix (3, 3), world frame."""
+        d = self.data
+        return d.site_xpos[self.eef_site].copy(), d.site_xmat[self.eef_site].reshape(3, 3).copy()
+
+    def handle_pos(self) -> np.ndarray:
+        """The element's handle (its site), world frame."""
+        return self.data.site_xpos[self._handle].copy()
+
     def _sim_evaluate(self) -> dict[str, Any]:
         distance = float(np.linalg.norm(self.data.qpos[self._indices] - self._goal))
-        reach = float(np.linalg.norm(self.data.site_xpos[self._handle] - self.data.site_xpos[self._eef]))
+        reach = float(np.linalg.norm(self.handle_pos() - self.data.site_xpos[self.eef_site]))
         success = distance < self._threshold
         return {"is_success": bool(success),
                 "subgoals": {"reached": reach < REACHED, "moving": distance < 0.75 * self._start_distance},
@@ -139,10 +153,8 @@ class KitchenEnv(H2REnv):
 
     def privileged_state(self) -> np.ndarray:
         """See :attr:`state_dim`: no velocities, no quaternions (its task frame is the vector itself)."""
-        d = self.data
-        eef, rot = d.site_xpos[self._eef], d.site_xmat[self._eef].reshape(3, 3)
-        handle = d.site_xpos[self._handle]
-        return np.concatenate([d.qpos[:23], eef, rot[:, 0], rot[:, 1], handle, handle - eef]).astype(np.float32)
+        (eef, rot), handle = self.eef_pose(), self.handle_pos()
+        return np.concatenate([self.data.qpos[:23], eef, rot[:, 0], rot[:, 1], handle, handle - eef]).astype(np.float32)
 
     def snapshot(self) -> Any:
         d = self.data

@@ -80,20 +80,19 @@ class KitchenExpert(Expert):
         e = self.env
         self.model, self.data = e.model, e.data
         self._scratch = mujoco.MjData(self.model)
-        self._eef = self.model.site("end_effector").id
-        self._handle = self.model.site(self.spec.params.handle).id
+        self._eef = e.eef_site
         self._joint = self.model.joint(self.spec.params.joint).id
-        self._posture = np.asarray(e._start[:7], np.float64)
+        self._hinged = self.model.jnt_type[self._joint] == mujoco.mjtJoint.mjJNT_HINGE
+        self._posture = e.start_qpos[:7]
         self._range = self.model.jnt_range[:7]
         self._gain = self.model.actuator_gainprm[:7, 0]
 
     # --- what a task expert reads -------------------------------------------------------------
     def eef(self) -> tuple[np.ndarray, np.ndarray]:
-        d = self.data
-        return d.site_xpos[self._eef].copy(), d.site_xmat[self._eef].reshape(3, 3).copy()
+        return self.env.eef_pose()
 
     def handle(self) -> np.ndarray:
-        return self.data.site_xpos[self._handle].copy()
+        return self.env.handle_pos()
 
     def joint(self) -> float:
         """The task joint's position."""
@@ -127,12 +126,8 @@ class KitchenExpert(Expert):
         angle = float(np.linalg.norm(turn))
         target_rot = c.rot
         if angle > MAX_TURN * DT:
-            axis_angle = turn * (MAX_TURN * DT / angle)
-            dq = np.zeros(4)
-            mujoco.mju_axisAngle2Quat(dq, axis_angle / np.linalg.norm(axis_angle), float(np.linalg.norm(axis_angle)))
-            r = np.zeros(9)
-            mujoco.mju_quat2Mat(r, dq)
-            target_rot = r.reshape(3, 3) @ rot
+            step_turn = turn * (MAX_TURN * DT / angle)
+            target_rot = axis_rotation(step_turn / np.linalg.norm(step_turn), float(np.linalg.norm(step_turn))) @ rot
         q_goal = self._solve(q_now, target_pos, target_rot)
         return self._action((q_goal - q_now) / DT, c.close)
 
@@ -163,7 +158,9 @@ class KitchenExpert(Expert):
 
 
 def axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    """The rotation matrix of ``angle`` (rad) about unit ``axis``."""
+    """The rotation matrix of ``angle`` (rad) about unit ``axis``, through MuJoCo's quaternion routines
+    (``h2r_envs.osc.from_rotvec`` is the same rotation by Rodrigues' formula, but its last bits differ, and
+    the experts' recorded trajectories were made with this one)."""
     q = np.zeros(4)
     mujoco.mju_axisAngle2Quat(q, np.asarray(axis, np.float64), float(angle))
     r = np.zeros(9)
@@ -200,28 +197,27 @@ class HandleExpert(KitchenExpert):
     #: approach.
     far_in_joint_space = False
 
-    def part_turn(self) -> np.ndarray:
-        """The rotation of the part from closed (a hinge's angle about its axis; identity for a slide)."""
-        if self.model.jnt_type[self._joint] == mujoco.mjtJoint.mjJNT_HINGE:
-            _, axis = self.hinge()
-            return axis_rotation(axis, self.joint())
-        return np.eye(3)
+    def hinge_turn(self, angle: float) -> np.ndarray:
+        """The rotation by ``angle`` about a hinged part's axis (identity for a slide)."""
+        return axis_rotation(self.hinge()[1], angle) if self._hinged else np.eye(3)
 
     def path_ahead(self, point: np.ndarray) -> np.ndarray:
         """``point`` moved :attr:`lead` along the joint towards its goal."""
         anchor, axis = self.hinge()
-        if self.model.jnt_type[self._joint] == mujoco.mjtJoint.mjJNT_HINGE:
-            return anchor + axis_rotation(axis, self.direction * self.lead) @ (point - anchor)
+        if self._hinged:
+            return anchor + self.hinge_turn(self.direction * self.lead) @ (point - anchor)
         return point + self.direction * self.lead * axis
 
     def command(self) -> Command:
-        turn = self.part_turn()
+        turn = self.hinge_turn(self.joint())  # the part's rotation from closed
         grip = turn @ self.grip
         pos, _ = self.eef()
-        grasp = self.handle() + turn @ self.grasp_offset
-        holding = EMPTY_CLOSED < self.opening() < self.held and float(np.linalg.norm(pos - self.handle())) < self.hold_radius
-        if holding:
-            return Command(self.path_ahead(pos), self.path_turn() @ grip, True, self.pull_speed)
+        handle = self.handle()
+        grasp = handle + turn @ self.grasp_offset
+        holding = EMPTY_CLOSED < self.opening() < self.held and float(np.linalg.norm(pos - handle)) < self.hold_radius
+        if holding:  # lead it ahead, the hand turning as the part will
+            return Command(self.path_ahead(pos), self.hinge_turn(self.direction * self.lead) @ grip, True,
+                           self.pull_speed)
         if float(np.linalg.norm(pos - grasp)) < self.grasp_tolerance:
             return Command(grasp, grip, True)
         out = turn @ np.array([0.0, -1.0, 0.0])
@@ -233,12 +229,6 @@ class HandleExpert(KitchenExpert):
         far = (self.far_in_joint_space and float(np.linalg.norm(pos - approach)) > FAR
                and abs(self.joint()) < CLOSED)
         return Command(approach, grip, False, joint_space=far)
-
-    def path_turn(self) -> np.ndarray:
-        """How the hand turns while it leads the handle :attr:`lead` ahead."""
-        if self.model.jnt_type[self._joint] == mujoco.mjtJoint.mjJNT_HINGE:
-            return axis_rotation(self.hinge()[1], self.direction * self.lead)
-        return np.eye(3)
 
 
 class SlideCabinetExpert(HandleExpert):

@@ -30,7 +30,8 @@ def test_success_is_the_kitchen_envs_own_fact(env_id):
 
     assert not u.evaluate_state()["is_success"] and not theirs()
     for frac, expected in ((0.5, None), (1.0, True)):  # half way: whichever the kitchen env says
-        u.data.qpos[idx] = u._start[idx] + frac * (km.OBS_ELEMENT_GOALS[element] - u._start[idx])
+        start = u.start_qpos[idx]
+        u.data.qpos[idx] = start + frac * (km.OBS_ELEMENT_GOALS[element] - start)
         mujoco.mj_forward(u.model, u.data)
         assert u.evaluate_state()["is_success"] == theirs()
         if expected is not None:
