@@ -39,6 +39,16 @@ from h2r_eval.rollout import EvalSettings, eval_seeds, evaluate
 EXPERT = "expert"
 
 
+def periodic_every(preset: Preset, config: PolicyConfig, episodes: list[dict]) -> int | None:
+    """The epochs between a preset's periodic evaluations (:attr:`Preset.evaluations`; ``None``: none):
+    ``ceil(epochs / evaluations)``, so that with the final policy's there are ``evaluations`` in all
+    (100 epochs, 20: every 5; 646, 20: every 33, the 19th at epoch 627)."""
+    if not preset.evaluations:
+        return None
+    epochs = config.epochs_for(sum(len(e["actions"]) for e in episodes))
+    return max(1, -(-epochs // preset.evaluations)) if epochs else None
+
+
 @dataclass
 class RunRequest:
     """One run of the harness (one encoder)."""
@@ -353,7 +363,7 @@ class Run:
             result = self.evaluate(plan, actor, seed, desc=f"eval {plan.spec.task} seed {seed} epoch {epoch}")
             evaluated.append({"epoch": epoch, "success_rate": _rate(result.episodes), "episodes": result.episodes})
 
-        every = self.request.eval_every if checkpoints else None
+        every = (self.request.eval_every or periodic_every(plan.preset, plan.policy_config, episodes)) if checkpoints else None
         context = TrainContext(encoder=self.encoder, cameras=plan.cameras, progress=self.request.progress, device=self.device,
                                desc=desc or f"train {self.policy.name} {plan.spec.task} seed {seed}",
                                checkpoint_every=every, on_checkpoint=on_checkpoint if every else None)

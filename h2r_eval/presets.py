@@ -51,6 +51,11 @@ class Preset:
     """With a value > 1, each demo step also keeps the expert's noise-free plan of that many actions
     from its state, and DP / ACT learn their action chunks from those plans instead of the demo's next
     labels (with ``demo_action_noise``: corrective chunks; the expert must label any state). 0: off."""
+    evaluations: int = 0
+    """Evaluations during training, evenly spaced (every ``ceil(epochs / evaluations)`` epochs, the final
+    policy's the last of them), on the same evaluation seeds: what R3M and CortexBench report the best
+    of. The run keeps them beside the final policy's episodes, and its summary prints both numbers
+    (0: the final policy alone, this harness's rule)."""
     pinned: Mapping[str, Any] = field(default_factory=dict)
     """Fields set for one run (``--preset-option``, :meth:`with_fields`): they win over every task's overrides."""
     family_training: Mapping[str, Mapping[str, Any]] = field(default_factory=dict, compare=False)
@@ -60,7 +65,8 @@ class Preset:
     def as_dict(self) -> dict:
         out = asdict(self)
         # left out when unset: run ids stay what they were
-        for key, unset in (("cameras", None), ("pinned", {}), ("demo_action_noise", 0.0), ("demo_plan_steps", 0)):
+        for key, unset in (("cameras", None), ("pinned", {}), ("demo_action_noise", 0.0), ("demo_plan_steps", 0),
+                           ("evaluations", 0)):
             if out[key] == unset:
                 del out[key]
         del out["family_training"]
@@ -137,7 +143,7 @@ class Preset:
 #: The fields ``--preset-option`` may set (policy settings go through ``--option``, cameras and seeds
 #: through their own flags).
 PINNABLE = ("n_demos", "n_eval_episodes", "image_size", "encoder_input_size", "max_episode_steps", "n_envs",
-            "demo_action_noise", "demo_plan_steps")
+            "demo_action_noise", "demo_plan_steps", "evaluations")
 
 PRESETS: dict[str, Preset] = {
     # CortexBench's protocol (the policies' defaults are CortexBench's BC: 100 epochs, batch 256):
@@ -156,6 +162,22 @@ PRESETS: dict[str, Preset] = {
                     training={"dp": {"prediction": "sample", "lr": 1e-3},
                               "act": {"dim_model": 256, "dim_feedforward": 1024, "n_encoder_layers": 2,
                                       "n_vae_encoder_layers": 2, "lr": 1e-4}}),
+    # R3M's evaluation (facebookresearch/r3m, evaluation/r3meval: BC_config.yaml, train_loop.py): BC of
+    # an MLP (256, 256) behind a BatchNorm on the current frame's embedding and the proprioception, MSE,
+    # Adam lr 1e-3, batch 32, 20,000 steps; 50 rollouts every 1,000 steps, the best of them reported;
+    # 5 / 10 / 25 demos (25 here; --preset-option n_demos=5), three seeds, one camera per policy
+    # (the three views averaged: run --cameras per view). Frames at the encoder's 224.
+    "r3m": Preset("r3m", n_demos=25, image_size=224, encoder_input_size=None, n_eval_episodes=50,
+                  max_episode_steps=None, train_seeds=(0, 1, 2), n_envs=10, evaluations=20,
+                  training={"bc": {"hidden_sizes": (256, 256), "history_window": 1, "batch_size": 32,
+                                   "lr": 1e-3, "steps": 20000}}),
+    # CortexBench's MuJoCo evaluation (facebookresearch/eai-vc, cortexbench/mujoco_vc: the BC configs,
+    # visual_imitation/train_loop.py): the `paper` preset's BC (25 demos, 100 epochs, batch 256, FLARE
+    # over 3 frames, 25 rollouts), evaluated every 5 epochs and at the end on the same seeds, the highest
+    # success reported.
+    "cortexbench": Preset("cortexbench", n_demos=25, image_size=224, encoder_input_size=None, n_eval_episodes=25,
+                          max_episode_steps=None, train_seeds=(0, 1, 2), n_envs=8, evaluations=20,
+                          training={"dp": {"epochs": 200}, "act": {"epochs": 200}}),
     "smoke": Preset("smoke", n_demos=2, image_size=64, encoder_input_size=64, n_eval_episodes=2,
                     max_episode_steps=15, train_seeds=(0,), n_envs=2,
                     training={EVERY_POLICY: {"epochs": 1}, "bc": {"epochs": 2, "batch_size": 64}}),

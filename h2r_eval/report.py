@@ -57,6 +57,26 @@ def metric_means(run: dict[str, Any], env_id: str) -> dict[str, float]:
     return out
 
 
+BEST_NOTE = ("best of N evaluations: R3M's and CortexBench's rule, the highest success of the periodic evaluations "
+             "during training and the final one (same evaluation seeds), averaged over training seeds; chosen on the "
+             "evaluation episodes, so optimistic. The rate, the interval and every paired test are the final policy's.")
+
+
+def best_over_training(run: dict[str, Any], env_id: str) -> tuple[float, int] | None:
+    """R3M's and CortexBench's number: per training seed the highest success of its periodic
+    evaluations and the final policy's (same evaluation seeds), averaged over the seeds, in percent,
+    with the evaluations per seed; ``None`` for a run without periodic evaluations. Selected on the
+    evaluation episodes themselves, so it is optimistic: the final policy's rate is this harness's."""
+    best, counts = [], set()
+    for cell in finished_cells(run, env_id).values():
+        evaluations = [c["episodes"] for c in cell.get("checkpoints", [])] + [cell["episodes"]]
+        if len(evaluations) < 2:
+            continue
+        best.append(max(sum(bool(e["success"]) for e in eps) / len(eps) for eps in evaluations if eps))
+        counts.add(len(evaluations))
+    return (100 * float(np.mean(best)), max(counts)) if best else None
+
+
 def physics_errors(run: dict[str, Any], env_id: str) -> int:
     """Finished episodes of ``env_id`` ended by a simulator instability (counted as failures)."""
     return sum(bool(e.get("physics_error")) for cell in finished_cells(run, env_id).values() for e in cell["episodes"])
@@ -122,6 +142,7 @@ def markdown_table(runs: list[dict[str, Any]], marked: AbstractSet[str] = frozen
     names = [get_spec(t).task for t in tasks]
     header = "| encoder | policy | preset | protocol | " + " | ".join(names) + " | IQM | episodes/task |"
     lines = [header, "|" + "---|" * (6 + len(tasks))]
+    periodic = False
     for r in runs:
         cfg = r["config"]
         cells, counts = [], set()
@@ -133,6 +154,9 @@ def markdown_table(runs: list[dict[str, Any]], marked: AbstractSet[str] = frozen
             errors = physics_errors(r, t)
             if errors:
                 text += f"; physics errors {errors}/{n}"
+            if (best := best_over_training(r, t)) is not None:
+                text += f"; best of {best[1]} evaluations {best[0]:.1f}"
+                periodic = True
             cells.append(text)
             counts.add(n)
         agg = overall(r)
@@ -140,6 +164,8 @@ def markdown_table(runs: list[dict[str, Any]], marked: AbstractSet[str] = frozen
         mark = MARK if r["run_id"] in marked else ""
         lines.append(f"| {cfg['encoder']}{mark} | {cfg['policy']} | {cfg['preset']} | {protocol(r)} | "
                      + " | ".join(cells) + f" | {agg_text} | {'/'.join(str(c) for c in sorted(counts))} |")
+    if periodic:
+        lines += ["", BEST_NOTE]
     return "\n".join(lines)
 
 

@@ -83,6 +83,11 @@ class PolicyConfig:
         """Raise :class:`ConfigError` on a setting that cannot be used; returns ``self``."""
         return self
 
+    def epochs_for(self, n_samples: int) -> int | None:
+        """The epochs it trains on ``n_samples`` demo samples (``None``: a policy without epochs)."""
+        epochs = getattr(self, "epochs", None)
+        return epochs if isinstance(epochs, int) else None
+
     @classmethod
     def option_names(cls) -> list[str]:
         return [f.name for f in dataclasses.fields(cls)]

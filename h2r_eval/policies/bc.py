@@ -36,6 +36,9 @@ class BCConfig(PolicyConfig):
     """Embeddings fused per step (FLARE)."""
     epochs: int = 100
     """Passes over the demo frames."""
+    steps: int | None = None
+    """A budget in optimiser steps instead (R3M's 20,000 of batch 32): the fewest epochs that take at
+    least this many (:meth:`epochs_for`); ``None``: ``epochs``."""
     batch_size: int = 256
     """Frames per gradient step."""
     lr: float = 1e-3
@@ -50,7 +53,23 @@ class BCConfig(PolicyConfig):
             raise ConfigError("bc needs epochs >= 0, batch_size >= 2, history_window >= 1 and 0 < lr <= 1")
         if any(h < 1 for h in self.hidden_sizes):
             raise ConfigError(f"bc's hidden_sizes must be positive layer widths, got {list(self.hidden_sizes)}")
+        if self.steps is not None and self.steps < 1:
+            raise ConfigError(f"bc's steps must be a positive number of optimiser steps, got {self.steps}")
         return self
+
+    def epochs_for(self, n_samples: int) -> int:
+        """The epochs it trains on ``n_samples`` demo frames: ``epochs``, or with ``steps`` the fewest that
+        take at least ``steps`` optimiser steps."""
+        if self.steps is None:
+            return self.epochs
+        per_epoch = max(gradient_steps(n_samples, epochs=1, batch_size=self.batch_size, min_batch=2), 1)
+        return -(-self.steps // per_epoch)
+
+    def as_dict(self) -> dict:
+        out = super().as_dict()
+        if out["steps"] is None:  # left out when unset: run ids stay what they were
+            del out["steps"]
+        return out
 
 
 def flare_fuse(embeddings: np.ndarray, window: int) -> np.ndarray:
@@ -145,7 +164,7 @@ def train_bc(episodes: list[dict[str, np.ndarray]], config: BCConfig, *, seed: i
         policy.train()
 
     policy.train()
-    losses = run_epochs(len(x_t), step, epochs=config.epochs, batch_size=config.batch_size, generator=gen,
+    losses = run_epochs(len(x_t), step, epochs=config.epochs_for(len(x_t)), batch_size=config.batch_size, generator=gen,
                         progress=progress, desc=desc, min_batch=2,  # BatchNorm needs two samples
                         every=every, on_checkpoint=checkpoint if on_checkpoint is not None else None)
     policy.eval()
@@ -212,7 +231,8 @@ def _train(episodes: list[dict], config: BCConfig, seed: int, context: TrainCont
     policy, losses = train_bc(episodes, config, seed=seed, progress=context.progress, desc=context.desc,
                               every=context.checkpoint_every, on_checkpoint=on_checkpoint, device=context.device)
     actor = BCActor(policy, config, losses=losses, card=card)
-    actor.gradient_steps = gradient_steps(sum(len(e["actions"]) for e in episodes), epochs=config.epochs,
+    n = sum(len(e["actions"]) for e in episodes)
+    actor.gradient_steps = gradient_steps(n, epochs=config.epochs_for(n),
                                           batch_size=config.batch_size, min_batch=2)
     return actor
 

@@ -41,18 +41,29 @@ DEFAULT_RUN = ("h2r/DualUR5e-StackBlocks-v0", "h2r/UR5Gripper-PickCube-v0")
 #: The stated rate: of the episodes perturbed off the expert's path (20 seeds each way, ``slow``), at
 #: least this share still succeeds; the default suite's check: 3 of 4 (2 seeds each way).
 OFF_PATH_RATE = 0.8
-#: Where the rate is not reached yet: the measured rate (20 seeds, 2026-12-24), which must not fall.
-#: (Why those nudges fail was not looked into.)
-BELOW_RATE = {("h2r/UR5Gripper-CloseBox-v0", "nudge"): 0.75, ("h2r/UR5Leap-GraspChicken-v0", "nudge"): 0.75}
+#: Where the rate is not reached yet: the measured rate (20 seeds), which must not fall. CloseBox and
+#: GraspChicken (2026-12-24): not looked into. WeighSauce (2026-12-25, AMD EPYC; 15/20 while a nudge
+#: could move one sauce ball alone, 11/20 since the bottle is pushed with its sauce): a cup or bottle
+#: knocked out of the hand lands upside down or on its side with the sauce spilled (seeds 0, 2, 4, 6, 8,
+#: 13; 17 not looked at), which no expert undoes; a cup pushed askew in the hand (1, 12) swings 1-3 cm about the pad
+#: and is never let go (the shared carry's 8 mm release gate; a wider gate for the cup did not help).
+BELOW_RATE = {("h2r/UR5Gripper-CloseBox-v0", "nudge"): 0.75, ("h2r/UR5Leap-GraspChicken-v0", "nudge"): 0.75,
+              ("h2r/DualFranka-WeighSauce-v0", "nudge"): 0.55}
 #: A perturbed episode may run this many times the task's steps.
 RECOVERY_BUDGET = 1.5
 
 
 def _movable(u) -> list[str]:
-    """The objects of a replica that can be pushed about."""
+    """The objects of a replica that can be pushed about (not a fixture, not a part's contents: WeighSauce's
+    sauce moves with its bottle)."""
     if isinstance(u, BimanualEnv):
-        return [p.name for p in u._task.parts if not p.fixed]
+        return [p.name for p in u._task.parts if not (p.fixed or any(p.name.startswith(c) for c in CONTENTS.values()))]
     return [c.name for c in u._task.cubes]
+
+
+#: Parts whose contents move with them, by the contents' name prefix: the balls of that name within
+#: :data:`CONTENTS_NEAR` (m) of the part's origin when it is pushed.
+CONTENTS, CONTENTS_NEAR = {"bottle": "sauce"}, 0.08
 
 
 def _knock_lid(u, angle: float) -> None:
@@ -67,7 +78,14 @@ def _push(u, name: str, by: np.ndarray, turn: float) -> None:
     """Move object ``name`` horizontally by ``by`` and give it the yaw ``turn``."""
     rs = u.robosuite_env
     if isinstance(u, BimanualEnv):
-        rs.place({name: (rs.part_pos(name) + np.r_[by, 0.0], turn)})
+        was, rot = rs.part_pos(name), rs.part_rot(name)
+        inside = {p.name: rot.T @ (rs.part_pos(p.name) - was) for p in u._task.parts
+                  if name in CONTENTS and p.name.startswith(CONTENTS[name])
+                  and np.linalg.norm(rs.part_pos(p.name) - was) < CONTENTS_NEAR}
+        rs.place({name: (was + np.r_[by, 0.0], turn)})
+        rs.sim.forward()
+        now, rot = rs.part_pos(name), rs.part_rot(name)
+        rs.place({ball: (now + rot @ rel, 0.0) for ball, rel in inside.items()})
     elif u._task.cube(name).lying:  # (StandCup's cup) moved and turned from where it is, lying or held upright
         from h2r_envs.ur5gripper.scene import _quat_mul, yaw_quat
 

@@ -98,3 +98,47 @@ def test_a_run_says_how_many_demos_succeeded(tmp_path, capsys):
             "with demo_action_noise, the noise may be too large for the expert") in err
     (path,) = (results / "runs").glob("*.json")
     assert json.loads(path.read_text())["results"]["h2r/CortexBench-Assembly-v0"]["0"]["demos_used"] == 1
+
+
+def test_r3m_and_cortexbench_presets_carry_their_papers_protocols():
+    kitchen, hammer = h2r_envs.get_spec("h2r/Kitchen-Microwave-v0"), h2r_envs.get_spec("h2r/CortexBench-Hammer-v0")
+    from h2r_eval.pipeline import RunRequest
+
+    r3m = RunRequest(encoder="random-vit-tiny", suite="kitchen", policy="bc", preset=PRESETS["r3m"]).policy_config(kitchen)
+    assert (r3m.hidden_sizes, r3m.history_window, r3m.batch_size, r3m.lr, r3m.steps) == ((256, 256), 1, 32, 1e-3, 20000)
+    task = PRESETS["r3m"].for_task(kitchen)
+    assert (task.n_demos, task.n_eval_episodes, task.evaluations, task.train_seeds) == (25, 50, 20, (0, 1, 2))
+    cortex = RunRequest(encoder="random-vit-tiny", suite="cortexbench", policy="bc",
+                        preset=PRESETS["cortexbench"]).policy_config(hammer)
+    assert (cortex.epochs, cortex.steps, cortex.batch_size, cortex.history_window) == (100, None, 256, 3)
+    assert PRESETS["cortexbench"].for_task(hammer).evaluations == 20
+    # R3M's budget is optimiser steps: the fewest epochs with at least 20,000 (a last batch of one is skipped)
+    assert r3m.epochs_for(1000) == 625 and r3m.epochs_for(993) == 646 and cortex.epochs_for(993) == 100
+    assert "steps" not in cortex.as_dict() and r3m.as_dict()["steps"] == 20000, "BC run ids without steps stay"
+    assert all("evaluations" not in PRESETS[p].as_dict() for p in ("paper", "quick", "smoke"))
+    assert PRESETS["r3m"].as_dict()["evaluations"] == 20
+    # evaluations in all, the final policy's included: R3M's 20 over 646 epochs of 31 steps (~1,000 steps apart)
+    from h2r_eval.pipeline import periodic_every
+
+    frames = [{"actions": [0] * 993}]
+    every = periodic_every(PRESETS["r3m"].for_task(kitchen), r3m, frames)
+    assert every == 33 and len(range(every, 646, every)) + 1 == 20
+    assert periodic_every(PRESETS["cortexbench"].for_task(hammer), cortex, frames) == 5
+    assert periodic_every(PRESETS["paper"].for_task(hammer), cortex, frames) is None
+
+
+def test_periodic_evaluations_are_reported_beside_the_final_policys(tmp_path, capsys):
+    from h2r_eval.report import BEST_NOTE
+
+    results = tmp_path / "results"
+    assert main(["--encoder", "oracle-state", "--suite", "cortexbench", "--tasks", "ButtonPress", "--preset", "smoke",
+                 "--preset-option", "evaluations=2", "--option", "epochs=5", "--results", str(results),
+                 "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    (path,) = (results / "runs").glob("*.json")
+    cell = json.loads(path.read_text())["results"]["h2r/CortexBench-ButtonPress-v0"]["0"]
+    assert [c["epoch"] for c in cell["checkpoints"]] == [3], "every ceil(5 / 2) epochs, then the final policy"
+    best = max(sum(e["success"] for e in eps) / 2 for eps in (cell["checkpoints"][0]["episodes"], cell["episodes"]))
+    assert f"best of 2 evaluations {100 * best:.1f}" in out and BEST_NOTE in out
+    assert main(["--encoder", "oracle-state", "--suite", "cortexbench", "--preset", "smoke", "--option", "steps=0"]) == 2
+    assert "bc's steps must be a positive number of optimiser steps, got 0" in capsys.readouterr().err
