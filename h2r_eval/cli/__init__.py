@@ -139,13 +139,14 @@ def _use_cards(folders: list[Path]) -> None:
 
 
 def _add_common(p: argparse.ArgumentParser, *, suite_required: bool) -> None:
+    from h2r_eval.presets import PINNABLE, PRESETS  # no torch: the numerics mode is still unset here
+
     p.add_argument("--suite", required=suite_required, help="suite name, e.g. cortexbench (see h2r-eval envs)")
     p.add_argument("--tasks", nargs="+", help="task names (Assembly) or ids; default: the whole suite")
-    p.add_argument("--preset", default="quick", help="paper | quick | smoke (default: quick)")
+    p.add_argument("--preset", default="quick", help=f"{' | '.join(PRESETS)} (default: quick; docs/presets.md)")
     p.add_argument("--preset-option", type=_option, action="append", default=[], metavar="KEY=VALUE",
-                   help="set one preset field for every task, over the task's own: n_demos, n_eval_episodes, "
-                        "image_size, encoder_input_size, max_episode_steps, n_envs (the run is named "
-                        "e.g. quick+n_demos=100)")
+                   help=f"set one preset field for every task, over the task's own: {', '.join(PINNABLE)} "
+                        "(the run is named e.g. quick+n_demos=100)")
     p.add_argument("--cameras", type=_csv_list, help="comma-separated cameras (default: each task's own)")
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
 
