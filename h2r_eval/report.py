@@ -19,7 +19,7 @@ import numpy as np
 from h2r_base.errors import ConfigError
 from h2r_base.storage import config_hash
 from h2r_envs.specs import get_spec
-from h2r_eval.results import RESULTS_DIR, finished_cells, load_runs, task_outcomes
+from h2r_eval.results import RESULTS_DIR, best_evaluation, finished_cells, load_runs, task_outcomes
 from h2r_eval.stats import (
     MDE_ALPHA,
     MDE_POWER,
@@ -69,11 +69,10 @@ def best_over_training(run: dict[str, Any], env_id: str) -> tuple[float, int] | 
     evaluation episodes themselves, so it is optimistic: the final policy's rate is this harness's."""
     best, counts = [], set()
     for cell in finished_cells(run, env_id).values():
-        evaluations = [c["episodes"] for c in cell.get("checkpoints", [])] + [cell["episodes"]]
-        if len(evaluations) < 2:
-            continue
-        best.append(max(sum(bool(e["success"]) for e in eps) / len(eps) for eps in evaluations if eps))
-        counts.add(len(evaluations))
+        if cell.get("checkpoints"):
+            episodes = best_evaluation(cell)[1]
+            best.append(sum(bool(e["success"]) for e in episodes) / len(episodes))
+            counts.add(len(cell["checkpoints"]) + 1)
     return (100 * float(np.mean(best)), max(counts)) if best else None
 
 

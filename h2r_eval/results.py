@@ -290,6 +290,16 @@ def finished_cells(run: dict[str, Any], env_id: str) -> dict[str, dict[str, Any]
     return {seed: cell for seed, cell in run["results"].get(env_id, {}).items() if not cell.get("partial")}
 
 
+def best_evaluation(cell: dict[str, Any], metric: str | None = None) -> tuple[int, list[dict]]:
+    """The epoch (``-1``: final) and episodes of a training seed's best evaluation: the final policy's or
+    one of its periodic ``checkpoints``, by success rate (or the mean of episode ``metric``)."""
+    def value(episodes):
+        return sum(e[metric or "success"] for e in episodes) / len(episodes)
+
+    options = [(-1, cell["episodes"])] + [(c["epoch"], c["episodes"]) for c in cell.get("checkpoints", [])]
+    return max(options, key=lambda o: value(o[1]))
+
+
 def task_outcomes(run: dict[str, Any], env_id: str) -> tuple[int, int]:
     """``(successes, episodes)`` pooled over the run's finished training-seed cells for one task."""
     k = n = 0

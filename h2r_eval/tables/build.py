@@ -16,7 +16,7 @@ from typing import Any
 from h2r_base.errors import ConfigError
 from h2r_envs.core import check_choice
 from h2r_envs.specs import EpisodeMetric, get_spec
-from h2r_eval.results import RESULTS_DIR, finished_cells
+from h2r_eval.results import RESULTS_DIR, best_evaluation, finished_cells
 from h2r_eval.tables.fingerprints import fingerprint_conflicts, numerics_conflicts
 from h2r_eval.tables.paper import block_names, block_rows, paper_rows
 from h2r_eval.tables.spec import TableSpec
@@ -167,23 +167,12 @@ def _requests(spec: TableSpec, row: Row, columns: list[Column], preset, *, polic
     return out
 
 
-def _best_checkpoint(cell: dict[str, Any], metric: EpisodeMetric | None) -> tuple[int, list[dict]]:
-    """The epoch (``-1``: final) and episodes of a training seed's best evaluation."""
-    def value(episodes):
-        if metric is not None:
-            return sum(e[metric.name] for e in episodes) / len(episodes)
-        return sum(e["success"] for e in episodes) / len(episodes)
-
-    options = [(-1, cell["episodes"])] + [(c["epoch"], c["episodes"]) for c in cell.get("checkpoints", [])]
-    return max(options, key=lambda o: value(o[1]))
-
-
 def collect_cell(run: dict[str, Any], env_id: str, select: str) -> Cell:
     """Episodes of one task of a run, pooled over its finished training seeds (``select``: final or max)."""
     metrics = get_spec(env_id).metrics
     cell = Cell(run_id=run["run_id"], policy=run["config"]["policy"], metric=metrics[0] if metrics else None)
     for seed, data in sorted(finished_cells(run, env_id).items(), key=lambda kv: int(kv[0])):
-        epoch, episodes = (-1, data["episodes"]) if select == "final" else _best_checkpoint(data, cell.metric)
+        epoch, episodes = (-1, data["episodes"]) if select == "final" else best_evaluation(data, cell.metric.name if cell.metric else None)
         cell.checkpoints[seed] = epoch
         cell.episodes += [{**e, "train_seed": int(seed)} for e in episodes]
     if not cell.episodes:
