@@ -11,7 +11,7 @@ CPU makes differently forced here (torch's kernel set, oneDNN's ISA, MKL's code 
 count), which shows which knob reaches which operation.
 
     python scripts/numerics_ops.py --save numerics.json
-    python scripts/numerics_ops.py --compare docs/data/numerics-amd-epyc.json
+    python scripts/numerics_ops.py --compare scripts/data/numerics-amd-epyc-native.json
     python scripts/numerics_ops.py --variants
 """
 
