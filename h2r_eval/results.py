@@ -100,6 +100,30 @@ def cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
+#: The vector extensions named in a CPU's id, widest first (``/proc/cpuinfo`` flags).
+ISA_FLAGS = (("avx512f", "AVX512"), ("avx2", "AVX2"), ("avx", "AVX"), ("sse4_2", "SSE4.2"))
+
+
+def cpu_id(cpuinfo: str | None = None) -> str:
+    """The CPU's family, model and widest vector extension (``/proc/cpuinfo``), e.g. ``family 26 model 2
+    AVX512``; ``""`` where unknown.
+
+    A virtual machine often shows one model name for several generations ("AMD EPYC"), and a pinned
+    kernel set (``--numerics portable``) makes ``torch_cpu_capability`` the same on all of them, while
+    code outside torch's dispatch still picks by the CPU (docs/reproducibility.md): this tells them apart."""
+    try:
+        info = (Path("/proc/cpuinfo").read_text() if cpuinfo is None else cpuinfo).split("\n\n")[0]
+    except OSError:
+        return ""
+    fields = dict(line.split(":", 1) for line in info.splitlines() if ":" in line)
+    fields = {k.strip(): v.strip() for k, v in fields.items()}
+    flags = set(fields.get("flags", "").split())
+    isa = next((name for flag, name in ISA_FLAGS if flag in flags), "")
+    parts = ([f"family {fields['cpu family']}"] if "cpu family" in fields else []) \
+        + ([f"model {fields['model']}"] if "model" in fields else []) + ([isa] if isa else [])
+    return " ".join(parts)
+
+
 def machine() -> dict[str, Any]:
     """What a cell's floating-point results depend on beside the pinned stack: CPU, kernels, threads.
 
@@ -110,6 +134,7 @@ def machine() -> dict[str, Any]:
 
     return {
         "cpu_model": cpu_model(),
+        "cpu_id": cpu_id(),
         "cpus": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count(),
         "torch_threads": torch.get_num_threads(),
         "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),

@@ -53,16 +53,18 @@ def fingerprint_conflicts(runs: list[dict[str, Any]]) -> tuple[list[str], set[st
 
 
 #: What of a cell's ``machine`` record decides its floating-point results (see docs/reproducibility.md).
-NUMERICS_FIELDS = ("cpu_model", "torch_cpu_capability", "torch_threads", "torch_deterministic_algorithms", "cuda",
+NUMERICS_FIELDS = ("cpu_model", "cpu_id", "torch_cpu_capability", "torch_threads", "torch_deterministic_algorithms", "cuda",
                    "numerics", "device")
 
 
 def numerics_class(machine: dict[str, Any]) -> str:
-    """One line naming a machine's numerics: CPU, torch's kernel set, threads, deterministic flag, CUDA and
-    the numerics mode (``native`` where the record predates the modes)."""
+    """One line naming a machine's numerics: CPU (with its family, model and vector extension where the
+    record has them), torch's kernel set, threads, deterministic flag, CUDA and the numerics mode
+    (``native`` where the record predates the modes)."""
     m = {k: machine.get(k) for k in NUMERICS_FIELDS}
     mode = m["numerics"] or "native"
-    return (f"{m['cpu_model'] or '?'} {m['torch_cpu_capability'] or '?'}, {m['torch_threads']} threads"
+    return (f"{m['cpu_model'] or '?'}{' (' + m['cpu_id'] + ')' if m['cpu_id'] else ''}"
+            f" {m['torch_cpu_capability'] or '?'}, {m['torch_threads']} threads"
             + ("" if m["torch_deterministic_algorithms"] else ", nondeterministic") + (", CUDA" if m["cuda"] else "")
             + ("" if mode == "native" else f", {mode} numerics")
             + ("" if (m["device"] or "cpu") == "cpu" else f", on {m['device']}"))

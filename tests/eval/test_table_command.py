@@ -105,14 +105,15 @@ def test_cells_from_another_cpu_class_are_marked_not_refused(il_res, tmp_path):
         if i == 0:
             for cells in data["results"].values():
                 for cell in cells.values():
-                    cell["machine"].update(cpu_model="Intel(R) Xeon(R)", torch_cpu_capability="AVX512")
+                    cell["machine"].update(cpu_model="Intel(R) Xeon(R)", cpu_id="family 6 model 106 AVX512",
+                                           torch_cpu_capability="AVX512")
         (other / "runs" / p.name).write_text(json.dumps(data))
     build = build_table(get_table_spec("il_res"), preset="smoke", rows=["MAE (SSv2)", "MAE (H2R)"],
                         groups=["CortexBench"], stand_ins={"MAE (SSv2)": "random-vit-tiny", "MAE (H2R)": "oracle-state"},
                         results_dir=other, run_missing=False, progress=False)
     text = render(build, "text")
     assert any(c.marked for c in build.cells.values()) and build.conflicts == []
-    assert "‡ cells from different CPU classes or numerics (" in text and "Intel(R) Xeon(R) AVX512" in text
+    assert "‡ cells from different CPU classes or numerics (" in text and "Intel(R) Xeon(R) (family 6 model 106 AVX512) AVX512" in text
 
 
 @pytest.mark.parametrize("table", ["sub_goal", "real_world", "uva_backbone", "ablation"])
