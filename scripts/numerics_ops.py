@@ -117,8 +117,35 @@ def operations() -> dict[str, object]:
         opt.step()
         return [loss.detach(), *[p.detach() for p in model.parameters()]]
 
+    def vit_tiny_odd_batches():  # the feature cache encodes an episode at a time: batches of other sizes
+        from encoders.builtin import make_random
+
+        encoder = make_random("random-vit-tiny")
+        frames = (_inputs(20, 35, 224, 224, 3).numpy() * 40 + 128).clip(0, 255).astype("uint8")
+        small = (_inputs(21, 3, 96, 96, 3).numpy() * 40 + 128).clip(0, 255).astype("uint8")  # resized to 224
+        with torch.no_grad():
+            return [encoder.encode(frames[:32]), encoder.encode(frames[32:]), encoder.encode(small)]
+
+    def bc_small_batches():  # an epoch's last, short batch in training; the rollout's batches of 1 and 8
+        from h2r_eval.policies.bc import BCPolicy
+
+        torch.manual_seed(0)
+        net = BCPolicy(203, 4)
+        opt = torch.optim.Adam(net.parameters(), lr=1e-3)
+        x, y = _inputs(22, 5, 203), _inputs(23, 5, 4).tanh()
+        for _ in range(5):
+            loss = nn.functional.mse_loss(net(x), y)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        net.eval()
+        with torch.no_grad():
+            return [loss.detach(), net(_inputs(24, 1, 203)), net(_inputs(25, 8, 203)),
+                    *[p.detach() for p in net.parameters()]]
+
     return {f.__name__: f for f in (linear, matmul_small, conv_patch_embed, layer_norm, softmax_attention, gelu,
-                                    exp_tanh, sum_reduction, vit_tiny_forward, bc_train_steps, mae_step)}
+                                    exp_tanh, sum_reduction, vit_tiny_forward, bc_train_steps, mae_step,
+                                    vit_tiny_odd_batches, bc_small_batches)}
 
 
 def measure() -> dict[str, object]:
@@ -160,6 +187,7 @@ def compare(ref: dict, got: dict) -> list[str]:
         else:
             diff = float(np.max(np.abs(np.array(g["sample"]) - np.array(r["sample"]))))
             lines.append(f"{name:20s} differs (max |diff| on a sample {diff:.2e}, values up to {r['scale']:.2e})")
+    lines += [f"{name:20s} not in the reference file" for name in got["ops"] if name not in ref["ops"]]
     return lines
 
 
