@@ -45,8 +45,12 @@ OFF_PATH_RATE = 0.8
 #: GraspChicken (2026-12-24): not looked into. WeighSauce (2026-12-25, AMD EPYC; 15/20 while a nudge
 #: could move one sauce ball alone, 11/20 since the bottle is pushed with its sauce): a cup or bottle
 #: knocked out of the hand lands upside down or on its side with the sauce spilled (seeds 0, 2, 4, 6, 8,
-#: 13; 17 not looked at), which no expert undoes; a cup pushed askew in the hand (1, 12) swings 1-3 cm about the pad
-#: and is never let go (the shared carry's 8 mm release gate; a wider gate for the cup did not help).
+#: 13), which no expert undoes; a cup pushed askew in the hand (1, 12) swings 1-3 cm about the pad
+#: and is never let go (the shared carry's 8 mm release gate; a wider gate for the cup did not help). Seed
+#: 17 (2026-12-25): at the pad the release chatters -- opening loosens the wall grip, the cup swings out
+#: of the 8 mm gate and the hand closes again, for ever; keeping the hand opening once it has begun (tried,
+#: not kept) lets go, but the cup stays wedged on the open fingers, touching them off the table, so the
+#: scene's ``grasped`` stays true and the hand never retreats.
 BELOW_RATE = {("h2r/UR5Gripper-CloseBox-v0", "nudge"): 0.75, ("h2r/UR5Leap-GraspChicken-v0", "nudge"): 0.75,
               ("h2r/DualFranka-WeighSauce-v0", "nudge"): 0.55}
 #: A perturbed episode may run this many times the task's steps.
