@@ -89,15 +89,26 @@ def _hash_assets(assets: tuple[str, ...]) -> str:
     return h.hexdigest()
 
 
+@cache
+def _proc_cpuinfo() -> str:
+    """``/proc/cpuinfo``, read once per process (every cell's :func:`machine` asks); ``""`` where absent."""
+    try:
+        return Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return ""
+
+
+def cpuinfo_fields(cpuinfo: str | None = None) -> dict[str, str]:
+    """The first processor's ``key: value`` lines of ``/proc/cpuinfo`` (or of ``cpuinfo``); ``{}`` where
+    there is none."""
+    text = _proc_cpuinfo() if cpuinfo is None else cpuinfo
+    lines = text.split("\n\n")[0].splitlines()
+    return {k.strip(): v.strip() for k, v in (line.split(":", 1) for line in lines if ":" in line)}
+
+
 def cpu_model() -> str:
     """The CPU's model name (``/proc/cpuinfo``; :func:`platform.processor` elsewhere)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.partition(":")[2].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
+    return cpuinfo_fields().get("model name") or platform.processor() or platform.machine()
 
 
 #: The vector extensions named in a CPU's id, widest first (``/proc/cpuinfo`` flags).
@@ -111,12 +122,7 @@ def cpu_id(cpuinfo: str | None = None) -> str:
     A virtual machine often shows one model name for several generations ("AMD EPYC"), and a pinned
     kernel set (``--numerics portable``) makes ``torch_cpu_capability`` the same on all of them, while
     code outside torch's dispatch still picks by the CPU (docs/reproducibility.md): this tells them apart."""
-    try:
-        info = (Path("/proc/cpuinfo").read_text() if cpuinfo is None else cpuinfo).split("\n\n")[0]
-    except OSError:
-        return ""
-    fields = dict(line.split(":", 1) for line in info.splitlines() if ":" in line)
-    fields = {k.strip(): v.strip() for k, v in fields.items()}
+    fields = cpuinfo_fields(cpuinfo)
     flags = set(fields.get("flags", "").split())
     isa = next((name for flag, name in ISA_FLAGS if flag in flags), "")
     parts = ([f"family {fields['cpu family']}"] if "cpu family" in fields else []) \

@@ -44,10 +44,36 @@ def _inputs(seed: int, *shape: int):
     return torch.from_numpy(np.random.default_rng(seed).standard_normal(shape).astype(np.float32))
 
 
+def _frames(seed: int, *shape: int):
+    """uint8 frames ``N x H x W x 3`` made the same way everywhere."""
+    return (_inputs(seed, *shape).numpy() * 40 + 128).clip(0, 255).astype("uint8")
+
+
+def _train_bc(in_dim: int, batch: int, steps: int, seeds: tuple[int, int]):
+    """A BatchNorm-MLP trained ``steps`` Adam steps (MSE) on one batch, as ``train_bc`` makes them: the
+    network and its losses."""
+    import torch
+    from torch import nn
+
+    from h2r_eval.policies.bc import BCPolicy
+
+    torch.manual_seed(0)
+    net = BCPolicy(in_dim, 4)
+    opt = torch.optim.Adam(net.parameters(), lr=1e-3)
+    x, y = _inputs(seeds[0], batch, in_dim), _inputs(seeds[1], batch, 4).tanh()
+    losses = []
+    for _ in range(steps):
+        loss = nn.functional.mse_loss(net(x), y)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(loss.detach())
+    return net, losses
+
+
 def operations() -> dict[str, object]:
     """name -> zero-argument function returning the tensors to hash."""
     import torch
-    from torch import nn
 
     def linear():  # the ViT's qkv projection and BC's hidden layers: MKL's sgemm
         x, w, b = _inputs(1, 197 * 8, 192), _inputs(2, 576, 192), _inputs(3, 576)
@@ -79,24 +105,12 @@ def operations() -> dict[str, object]:
     def vit_tiny_forward():  # random-vit-tiny's features of four frames: preprocessing and the whole ViT
         from encoders.builtin import make_random
 
-        frames = (_inputs(16, 4, 224, 224, 3).numpy() * 40 + 128).clip(0, 255).astype("uint8")
+        frames = _frames(16, 4, 224, 224, 3)
         with torch.no_grad():
             return [make_random("random-vit-tiny").encode(frames)]
 
     def bc_train_steps():  # BatchNorm-MLP, MSE, Adam: 20 steps, as train_bc makes them
-        from h2r_eval.policies.bc import BCPolicy
-
-        torch.manual_seed(0)
-        net = BCPolicy(579, 4)
-        opt = torch.optim.Adam(net.parameters(), lr=1e-3)
-        x, y = _inputs(17, 256, 579), _inputs(18, 256, 4).tanh()
-        losses = []
-        for _ in range(20):
-            loss = nn.functional.mse_loss(net(x), y)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            losses.append(loss.detach())
+        net, losses = _train_bc(579, 256, 20, (17, 18))
         return [torch.stack(losses), *[p.detach() for p in net.parameters()]]
 
     def mae_step():  # one MAE pre-training step of sim-mae-tiny's architecture (ViT-tiny, 112 px)
@@ -121,26 +135,15 @@ def operations() -> dict[str, object]:
         from encoders.builtin import make_random
 
         encoder = make_random("random-vit-tiny")
-        frames = (_inputs(20, 35, 224, 224, 3).numpy() * 40 + 128).clip(0, 255).astype("uint8")
-        small = (_inputs(21, 3, 96, 96, 3).numpy() * 40 + 128).clip(0, 255).astype("uint8")  # resized to 224
+        frames, small = _frames(20, 35, 224, 224, 3), _frames(21, 3, 96, 96, 3)  # small: resized to 224
         with torch.no_grad():
             return [encoder.encode(frames[:32]), encoder.encode(frames[32:]), encoder.encode(small)]
 
     def bc_small_batches():  # an epoch's last, short batch in training; the rollout's batches of 1 and 8
-        from h2r_eval.policies.bc import BCPolicy
-
-        torch.manual_seed(0)
-        net = BCPolicy(203, 4)
-        opt = torch.optim.Adam(net.parameters(), lr=1e-3)
-        x, y = _inputs(22, 5, 203), _inputs(23, 5, 4).tanh()
-        for _ in range(5):
-            loss = nn.functional.mse_loss(net(x), y)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
+        net, losses = _train_bc(203, 5, 5, (22, 23))
         net.eval()
         with torch.no_grad():
-            return [loss.detach(), net(_inputs(24, 1, 203)), net(_inputs(25, 8, 203)),
+            return [losses[-1], net(_inputs(24, 1, 203)), net(_inputs(25, 8, 203)),
                     *[p.detach() for p in net.parameters()]]
 
     return {f.__name__: f for f in (linear, matmul_small, conv_patch_embed, layer_norm, softmax_attention, gelu,
